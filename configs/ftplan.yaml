@@ -1,0 +1,84 @@
+# ftplan planning settings. Every number here comes from the paper
+# (../shared/paper/maneuver-selection-mcts.tex, Sections III-IV and the appendix)
+# unless a comment says it is ftplan's own choice.
+
+aircraft: aircraft/f16.yaml        # relative to this file
+mean_coefficients: morelli_a7.yaml # Morelli generic global model, A-7 thetas (facts.md section 2)
+
+flight:
+  reference_altitude_ft: 15000.0   # Sec. IV-A: all maneuvers start at 15,000 ft
+  steady_segment_s: 1.5            # Sec. IV-A: book-ended with 1.5 s steady wings-level flight
+  sample_rate_hz: 5.0              # Sec. IV-A: data measured at 5 Hz
+  peak_hold_s: 0.0                 # ftplan: the paper's porpoise has no hold at g_peak / g_min
+  # ftplan: the paper leaves the return leg g_min -> 1 g open (facts.md section 1).
+  # "gdot_up" returns at |gdot_up| g/s; a number is a fixed rate in g/s.
+  return_rate: gdot_up
+  initial_fuel_lb: 5000.0          # ftplan: internal fuel at sortie start (F-16C internal capacity ~7,000 lb)
+
+action_space:                      # Table II
+  mach: [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+  g_peak: [2.0, 3.0, 4.0]
+  g_min: [-0.5, -1.0]
+  gdot_up: [0.5, 1.5]
+  gdot_down: [-0.5, -1.5]
+  # Sec. IV-D: 8 actions pruned because M 0.5 cannot be held at 4 g -> 136 candidates.
+  prune:
+    - {mach: 0.5, g_peak: 4.0}
+
+baseline:                          # Sec. IV-A: shared initialisation, 2 g / -1 g at 0.5 g/s
+  - {mach: 0.5, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -1.0}
+  - {mach: 0.7, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -1.0}
+  - {mach: 0.9, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -1.0}
+
+fixed_card:                        # Table I, flown in order
+  - {mach: 0.6, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -0.5}
+  - {mach: 0.9, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -0.5}
+  - {mach: 1.0, gdot_up: 0.5, gdot_down: -0.5, g_peak: 2.0, g_min: -0.5}
+  - {mach: 0.7, gdot_up: 1.5, gdot_down: -1.5, g_peak: 3.0, g_min: -0.5}
+  - {mach: 0.9, gdot_up: 1.5, gdot_down: -1.5, g_peak: 3.0, g_min: -0.5}
+  - {mach: 1.0, gdot_up: 1.5, gdot_down: -1.5, g_peak: 3.0, g_min: -0.5}
+  - {mach: 0.5, gdot_up: 1.5, gdot_down: -1.5, g_peak: 4.0, g_min: -0.5}
+
+planner_maneuvers: 7               # Sec. IV-A: seven planner-selected follow-up maneuvers
+
+evaluation_grid:                   # Sec. IV-D: 6 x 13 x 5 = 390 states
+  mach: {start: 0.5, stop: 1.0, step: 0.1}
+  alpha_deg: {start: -12.0, stop: 12.0, step: 2.0}
+  q_deg_s: {start: -10.0, stop: 10.0, step: 5.0}
+  weights: uniform                 # ftplan: the paper gives no w_i; "uniform" or a list of 390 numbers
+
+gp:                                # Sec. IV-C
+  kernel: matern52_ard
+  noise_variance: 1.0e-4           # sigma_n^2, held fixed
+  optimizer: nelder-mead           # on log length scales
+  # ftplan: the paper optimises length scales only. The signal variance is optimised
+  # jointly in log space (concentrated out would also do); set false to hold it at 1.
+  optimize_signal_variance: true
+  initial_length_scale: 0.5        # ftplan: start of the search, in scaled [0, 1] units
+  length_scale_bounds: [0.01, 100.0]  # ftplan: clamp for the log-space search
+  max_iterations: 2000             # ftplan
+  jitter: [0.0, 1.0e-10, 1.0e-8, 1.0e-6]  # ftplan: Cholesky jitter escalation
+
+lift_model:                        # Appendix A
+  mach_transition: 1.0             # M_t
+  transition_width: 0.08           # Delta M
+
+mcts:                              # Sec. III, IV-D
+  exploration: 1.4142135623730951  # c = sqrt(2)
+  depth: 2
+  discount: 0.95
+  simulations_per_action: 5        # m = 5 |A| = 680
+  leaf_value: 0.0
+  seed: 0
+
+reward:                            # Sec. III, IV-D
+  lambda_fuel: 0.02
+  lambda_trans: 0.005
+  mach_max: 1.8
+  mach_min: 0.4
+  k_accel: 0.66                    # fuel per knot ratio (accelerating)
+  k_decel: 0.49                    # fuel per knot ratio (decelerating)
+
+greedy:
+  # "jacq": argmax J_acq (the paper's greedy-wIVR); "reward": one-step MCTS reward (facts.md section 1)
+  objective: jacq

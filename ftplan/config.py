@@ -1,0 +1,382 @@
+"""Typed settings loaded from configs/*.yaml.
+
+Every dataclass below mirrors a YAML block. Loading checks types and ranges and raises
+ConfigError with one line naming the file, the field and the problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ftplan.errors import ConfigError
+from ftplan.maneuvers import Maneuver
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+DEFAULT_CONFIG = CONFIG_DIR / "ftplan.yaml"
+
+
+def _rng(lo: float | None = None, hi: float | None = None, *, open_lo: bool = False) -> dict:
+    return {"range": (lo, hi, open_lo)}
+
+
+@dataclass(frozen=True)
+class Flight:
+    reference_altitude_ft: float = field(metadata=_rng(0.0, 60000.0))
+    steady_segment_s: float = field(metadata=_rng(0.0, 60.0))
+    sample_rate_hz: float = field(metadata=_rng(0.0, 1000.0, open_lo=True))
+    peak_hold_s: float = field(metadata=_rng(0.0, 60.0))
+    return_rate: str | float = "gdot_up"
+    initial_fuel_lb: float = field(default=5000.0, metadata=_rng(0.0, 20000.0, open_lo=True))
+
+    def return_rate_g_s(self, gdot_up: float) -> float:
+        """Rate (g/s, positive) of the g_min -> 1 g return leg (paper leaves it open)."""
+        if self.return_rate == "gdot_up":
+            return abs(gdot_up)
+        return abs(float(self.return_rate))
+
+
+@dataclass(frozen=True)
+class Prune:
+    mach: float | None = None
+    g_peak: float | None = None
+    g_min: float | None = None
+    gdot_up: float | None = None
+    gdot_down: float | None = None
+
+    def matches(self, m: Maneuver) -> bool:
+        return all(
+            v is None or math.isclose(getattr(m, k), v, abs_tol=1e-9)
+            for k, v in dataclasses.asdict(self).items()
+        )
+
+
+@dataclass(frozen=True)
+class ActionSpace:
+    mach: tuple[float, ...]
+    g_peak: tuple[float, ...]
+    g_min: tuple[float, ...]
+    gdot_up: tuple[float, ...]
+    gdot_down: tuple[float, ...]
+    prune: tuple[Prune, ...] = ()
+
+
+@dataclass(frozen=True)
+class Span:
+    start: float
+    stop: float
+    step: float = field(metadata=_rng(0.0, None, open_lo=True))
+
+    def values(self) -> tuple[float, ...]:
+        n = int(round((self.stop - self.start) / self.step)) + 1
+        return tuple(round(self.start + i * self.step, 12) for i in range(n))
+
+
+@dataclass(frozen=True)
+class EvaluationGrid:
+    mach: Span
+    alpha_deg: Span
+    q_deg_s: Span
+    weights: str | tuple[float, ...] = "uniform"
+
+
+@dataclass(frozen=True)
+class GPSettings:
+    kernel: str
+    noise_variance: float = field(metadata=_rng(0.0, None, open_lo=True))
+    optimizer: str = "nelder-mead"
+    optimize_signal_variance: bool = True
+    initial_length_scale: float = field(default=0.5, metadata=_rng(0.0, None, open_lo=True))
+    length_scale_bounds: tuple[float, float] = (1e-2, 1e2)
+    max_iterations: int = field(default=2000, metadata=_rng(1, None))
+    jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6)
+
+
+@dataclass(frozen=True)
+class LiftModelSettings:
+    mach_transition: float = field(metadata=_rng(0.0, 5.0, open_lo=True))
+    transition_width: float = field(metadata=_rng(0.0, 1.0, open_lo=True))
+
+
+@dataclass(frozen=True)
+class MCTSSettings:
+    """UCB1 MCTS (Sec. III): a* = argmax Q(s,a) + c sqrt(ln N(s) / N(s,a)); depth d, discount gamma,
+    m = simulations_per_action * |A| simulations per planning call, leaf value at the horizon."""
+
+    exploration: float = field(metadata=_rng(0.0, None))
+    depth: int = field(metadata=_rng(1, 10))
+    discount: float = field(metadata=_rng(0.0, 1.0))
+    simulations_per_action: int = field(metadata=_rng(1, 10000))
+    leaf_value: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class RewardSettings:
+    lambda_fuel: float = field(metadata=_rng(0.0, None))
+    lambda_trans: float = field(metadata=_rng(0.0, None))
+    mach_max: float = field(metadata=_rng(0.0, 5.0, open_lo=True))
+    mach_min: float = field(metadata=_rng(0.0, 5.0))
+    k_accel: float = field(metadata=_rng(0.0, None))
+    k_decel: float = field(metadata=_rng(0.0, None))
+
+
+@dataclass(frozen=True)
+class GreedySettings:
+    objective: str = "jacq"
+
+
+@dataclass(frozen=True)
+class Inertia:
+    ixx: float
+    iyy: float = field(metadata=_rng(0.0, None, open_lo=True))
+    izz: float
+    ixz: float
+
+
+@dataclass(frozen=True)
+class LoadLimits:
+    max: float
+    min: float
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    name: str
+    wing_area_ft2: float = field(metadata=_rng(0.0, None, open_lo=True))
+    mean_chord_ft: float = field(metadata=_rng(0.0, None, open_lo=True))
+    zero_fuel_weight_lb: float = field(metadata=_rng(0.0, None, open_lo=True))
+    inertia_slug_ft2: Inertia
+    load_limits_g: LoadLimits
+    stabilator_limit_rad: float = field(metadata=_rng(0.0, 1.6, open_lo=True))
+
+
+@dataclass(frozen=True)
+class MeanCoefficients:
+    aircraft: str
+    theta: dict[str, float]
+
+    def vector(self) -> tuple[float, ...]:
+        """theta_29 .. theta_38 in the order of the Morelli terms."""
+        return tuple(self.theta[f"t{i}"] for i in range(29, 39))
+
+
+@dataclass(frozen=True)
+class Settings:
+    flight: Flight
+    action_space: ActionSpace
+    baseline: tuple[Maneuver, ...]
+    fixed_card: tuple[Maneuver, ...]
+    planner_maneuvers: int = field(metadata=_rng(0, 100))
+    evaluation_grid: EvaluationGrid
+    gp: GPSettings
+    lift_model: LiftModelSettings
+    mcts: MCTSSettings
+    reward: RewardSettings
+    greedy: GreedySettings
+    aircraft: Aircraft
+    mean_coefficients: MeanCoefficients
+    source: str = ""  # path of the file these settings came from
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (YAML-able) snapshot, aircraft and mean coefficients inlined."""
+        d = _to_plain(self)
+        d.pop("source", None)
+        return d
+
+
+def _to_plain(obj: Any) -> Any:
+    if isinstance(obj, Maneuver):
+        return obj.to_dict()
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [_to_plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _to_plain(v) for k, v in obj.items()}
+    return obj
+
+
+# --------------------------------------------------------------------------- building
+
+
+def _build(tp: Any, value: Any, where: str, file: str) -> Any:
+    """Convert a YAML value to the annotated type, or raise ConfigError naming file and field."""
+
+    def fail(problem: str) -> typing.NoReturn:
+        raise ConfigError(f"{file}: {where}: {problem}")
+
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _build(a, value, where, file)
+            except ConfigError as e:
+                errors.append(str(e).split(": ", 2)[-1])
+        fail(" or ".join(errors))
+    if tp is Maneuver:
+        if not isinstance(value, dict):
+            fail(f"expected a mapping of maneuver parameters, got {type(value).__name__}")
+        try:
+            return Maneuver.from_dict(value)
+        except (KeyError, TypeError, ValueError) as e:
+            fail(f"bad maneuver: {e}")
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            fail(f"expected a mapping, got {type(value).__name__}")
+        hints = typing.get_type_hints(tp)
+        known = {f.name for f in dataclasses.fields(tp)}
+        unknown = set(value) - known
+        if unknown:
+            fail(f"unknown field(s) {', '.join(sorted(map(str, unknown)))}")
+        kwargs = {}
+        for f in dataclasses.fields(tp):
+            sub = f"{where}.{f.name}" if where else f.name
+            if f.name not in value:
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                    raise ConfigError(f"{file}: {sub}: missing")
+                continue
+            v = _build(hints[f.name], value[f.name], sub, file)
+            rng = f.metadata.get("range")
+            if rng is not None and isinstance(v, (int, float)):
+                lo, hi, open_lo = rng
+                if (lo is not None and (v < lo or (open_lo and v == lo))) or (
+                    hi is not None and v > hi
+                ):
+                    lo_s = "-inf" if lo is None else lo
+                    hi_s = "inf" if hi is None else hi
+                    bracket = "(" if open_lo else "["
+                    raise ConfigError(f"{file}: {sub}: {v} is outside {bracket}{lo_s}, {hi_s}]")
+            kwargs[f.name] = v
+        return tp(**kwargs)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            fail(f"expected a list, got {type(value).__name__}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_build(args[0], v, f"{where}[{i}]", file) for i, v in enumerate(value))
+        if len(value) != len(args):
+            fail(f"expected {len(args)} values, got {len(value)}")
+        return tuple(
+            _build(a, v, f"{where}[{i}]", file)
+            for i, (a, v) in enumerate(zip(args, value, strict=True))
+        )
+    if origin is dict:
+        kt, vt = typing.get_args(tp)
+        if not isinstance(value, dict):
+            fail(f"expected a mapping, got {type(value).__name__}")
+        return {
+            _build(kt, k, where, file): _build(vt, v, f"{where}.{k}", file)
+            for k, v in value.items()
+        }
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            fail(f"expected a number, got {value!r}")
+        if not math.isfinite(value):
+            fail(f"expected a finite number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            fail(f"expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            fail(f"expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            fail(f"expected text, got {value!r}")
+        return value
+    raise TypeError(f"config type {tp!r} not supported")  # programming error, not user error
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a YAML file, turning I/O and syntax problems into one-line ConfigErrors."""
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{path}: not valid YAML{at}") from None
+
+
+def build(tp: type, data: Any, file: str | Path, where: str = "") -> Any:
+    """Validate other config files (xplane.yaml, sim.yaml) as dataclass tp."""
+    return _build(tp, data, where, str(file))
+
+
+def load_settings(path: str | Path | None = None) -> Settings:
+    """Load configs/ftplan.yaml (or `path`), following its aircraft and mean-coefficient files.
+
+    A snapshot written by Settings.to_dict() (aircraft and coefficients inlined) loads too.
+    """
+    path = Path(path) if path is not None else DEFAULT_CONFIG
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at top level")
+    data = dict(data)
+    for key in ("aircraft", "mean_coefficients"):
+        ref = data.get(key)
+        if isinstance(ref, str):
+            sub = (path.parent / ref).resolve()
+            if not sub.exists():
+                sub = (CONFIG_DIR / ref).resolve()
+            sub_data = read_yaml(sub)
+            data[key] = sub_data
+            try:
+                _build(typing.get_type_hints(Settings)[key], sub_data, "", str(sub))
+            except ConfigError:
+                raise
+    data.pop("source", None)
+    settings: Settings = _build(Settings, data, "", str(path))
+    _check_semantics(settings, str(path))
+    return dataclasses.replace(settings, source=str(path))
+
+
+def _check_semantics(s: Settings, file: str) -> None:
+    r = s.reward
+    if r.mach_max <= r.mach_min:
+        raise ConfigError(f"{file}: reward.mach_max: must exceed reward.mach_min ({r.mach_min})")
+    lo, hi = s.gp.length_scale_bounds
+    if not 0 < lo < hi:
+        raise ConfigError(f"{file}: gp.length_scale_bounds: need 0 < low < high, got [{lo}, {hi}]")
+    if s.gp.kernel != "matern52_ard":
+        raise ConfigError(
+            f"{file}: gp.kernel: only 'matern52_ard' is implemented, got {s.gp.kernel!r}"
+        )
+    if s.gp.optimizer != "nelder-mead":
+        raise ConfigError(f"{file}: gp.optimizer: only 'nelder-mead' is implemented")
+    if s.greedy.objective not in ("jacq", "reward"):
+        raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
+    w = s.evaluation_grid.weights
+    if isinstance(w, str) and w != "uniform":
+        raise ConfigError(f"{file}: evaluation_grid.weights: 'uniform' or a list of numbers")
+    if isinstance(s.flight.return_rate, str) and s.flight.return_rate != "gdot_up":
+        raise ConfigError(f"{file}: flight.return_rate: 'gdot_up' or a rate in g/s")
+    expected = set(f"t{i}" for i in range(29, 39))
+    got = set(s.mean_coefficients.theta)
+    if got != expected:
+        raise ConfigError(
+            f"{file}: mean_coefficients.theta: need exactly t29..t38, "
+            f"missing {sorted(expected - got)} extra {sorted(got - expected)}"
+        )
+    for i, m in enumerate(s.baseline + s.fixed_card):
+        if m.g_peak <= 1.0 or m.g_min >= 1.0:
+            raise ConfigError(f"{file}: maneuver {i}: need g_peak > 1 > g_min")

@@ -1,0 +1,91 @@
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ftplan.config import load_settings
+from ftplan.errors import ConfigError
+from ftplan.maneuvers import Maneuver, action_space, commanded_g, load_factor_profile
+
+
+def test_action_space_is_136(settings):
+    acts = action_space(settings.action_space)
+    assert len(acts) == 136
+    assert not any(a.mach == 0.5 and a.g_peak == 4.0 for a in acts)
+    assert len(set(acts)) == 136
+
+
+def test_fixed_card_is_table_I(settings):
+    table_i = [
+        (0.6, 0.5, -0.5, 2.0, -0.5),
+        (0.9, 0.5, -0.5, 2.0, -0.5),
+        (1.0, 0.5, -0.5, 2.0, -0.5),
+        (0.7, 1.5, -1.5, 3.0, -0.5),
+        (0.9, 1.5, -1.5, 3.0, -0.5),
+        (1.0, 1.5, -1.5, 3.0, -0.5),
+        (0.5, 1.5, -1.5, 4.0, -0.5),
+    ]
+    assert [
+        (m.mach, m.gdot_up, m.gdot_down, m.g_peak, m.g_min) for m in settings.fixed_card
+    ] == table_i
+
+
+def test_paper_numbers(settings):
+    assert settings.mcts.depth == 2 and settings.mcts.discount == 0.95
+    assert settings.mcts.simulations_per_action * 136 == 680
+    assert settings.reward.lambda_fuel == 0.02 and settings.reward.lambda_trans == 0.005
+    assert settings.gp.noise_variance == 1e-4
+    assert [m.mach for m in settings.baseline] == [0.5, 0.7, 0.9]
+
+
+def test_profile_shape(settings):
+    m = Maneuver(mach=0.7, gdot_up=1.5, gdot_down=-1.5, g_peak=3.0, g_min=-0.5)
+    t, g = load_factor_profile(m, settings.flight)
+    assert t[1] - t[0] == pytest.approx(0.2)
+    # 1.5 s steady + 2/1.5 up + 3.5/1.5 down + 1.5/1.5 return + 1.5 s steady
+    assert t[-1] == pytest.approx(1.5 + 2 / 1.5 + 3.5 / 1.5 + 1.0 + 1.5, abs=0.2)
+    assert commanded_g(m, settings.flight, 1.5 + 2 / 1.5) == pytest.approx(3.0)
+    assert g[0] == 1.0 and g[-1] == 1.0 and g.min() >= -0.5
+
+
+def _write(tmp_path: Path, mutate) -> Path:
+    src = Path(load_settings().source)
+    data = yaml.safe_load(src.read_text())
+    mutate(data)
+    p = tmp_path / "ftplan.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize(
+    "mutate, needle",
+    [
+        (lambda d: d["mcts"].__setitem__("depth", "two"), "mcts.depth: expected an integer"),
+        (
+            lambda d: d["reward"].__setitem__("lambda_fuel", -1.0),
+            "reward.lambda_fuel: -1.0 is outside",
+        ),
+        (lambda d: d["gp"].pop("noise_variance"), "gp.noise_variance: missing"),
+        (lambda d: d["mcts"].__setitem__("bogus", 1), "mcts: unknown field(s) bogus"),
+        (lambda d: d["baseline"][0].__setitem__("g_peak", 0.5), "baseline[0]: bad maneuver"),
+    ],
+)
+def test_bad_config_names_file_and_field(tmp_path, mutate, needle):
+    p = _write(tmp_path, mutate)
+    with pytest.raises(ConfigError) as e:
+        load_settings(p)
+    msg = str(e.value)
+    assert str(p) in msg and needle in msg and "\n" not in msg
+
+
+def test_snapshot_round_trip(tmp_path, settings):
+    p = tmp_path / "snap.yaml"
+    p.write_text(yaml.safe_dump(settings.to_dict()))
+    assert load_settings(p).to_dict() == settings.to_dict()
+
+
+def test_not_yaml(tmp_path):
+    p = tmp_path / "x.yaml"
+    p.write_text("a: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_settings(p)
