@@ -1,0 +1,1 @@
+"""Benchmarks: `python -m ftplan.bench {plan,sim,listen} [--json]`. Ratios measured side by side."""
