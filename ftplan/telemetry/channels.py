@@ -39,6 +39,8 @@ CHANNELS: tuple[Channel, ...] = (
     Channel("m_pitch_lbft", "lbf*ft", "aerodynamic pitch moment (NaN when not sent)", False),
     Channel("cm_true", "-", "true Cm from the stand-in (truth only, NaN otherwise)", False),
     Channel("throttle", "-", "throttle lever position 0..1", False),
+    # The sender's own clock: lets a faster-than-real-time stand-in keep true time steps.
+    Channel("sim_time_s", "s", "sender's simulation time (NaN when not sent)", False),
 )
 
 CHANNEL_NAMES: tuple[str, ...] = tuple(c.name for c in CHANNELS)
