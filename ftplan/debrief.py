@@ -1,0 +1,153 @@
+"""A maneuver's debrief: how the card was flown (tracking, Mach hold, fuel, data quality) and what
+it did to the belief (U_k, dU_k, true RMSE). Written to maneuvers/NN_<kind>/debrief.yaml.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ftplan.config import Flight, build
+from ftplan.errors import ConfigError, SortieError
+from ftplan.maneuvers import Maneuver, commanded_g, duration_s
+
+# The recording starts when the director presses start, the pilot starts the pull a moment
+# later: the commanded profile is compared at the start offset (within this window) that fits
+# the flown Nz best, and that offset is reported as align_lag_s.
+_LAG_WINDOW_S = (-1.0, 5.0)
+_LAG_STEP_S = 0.05
+
+
+@dataclass(frozen=True)
+class Tracking:
+    lag_s: float  # commanded profile start relative to the first recorded frame
+    rms_g: float
+    max_g: float
+
+
+def tracking_error(m: Maneuver, flight: Flight, t: np.ndarray, nz: np.ndarray) -> Tracking:
+    """RMS and max |Nz - G_cmd(t - lag)| at the lag that minimises the RMS."""
+    t = np.asarray(t, dtype=float) - float(t[0])
+    nz = np.asarray(nz, dtype=float)
+    ok = np.isfinite(nz)
+    if ok.sum() < 2:
+        return Tracking(math.nan, math.nan, math.nan)
+    lags = np.arange(_LAG_WINDOW_S[0], _LAG_WINDOW_S[1] + 1e-9, _LAG_STEP_S)
+    # (L, N) commanded matrix: every candidate lag at once
+    cmd = commanded_g(m, flight, t[None, ok] - lags[:, None])
+    err = nz[None, ok] - cmd
+    rms = np.sqrt(np.mean(err * err, axis=1))
+    best = int(np.argmin(rms))
+    return Tracking(float(lags[best]), float(rms[best]), float(np.max(np.abs(err[best]))))
+
+
+def count_gaps(t: np.ndarray, sample_rate_hz: float) -> int:
+    """Intervals longer than 1.5 sample periods (a missed 5 Hz frame or more)."""
+    dt = np.diff(np.asarray(t, dtype=float))
+    return int(np.sum(dt > 1.5 / sample_rate_hz))
+
+
+@dataclass(frozen=True)
+class Debrief:
+    """debrief.yaml. Belief fields are None where they do not apply (baseline, no truth)."""
+
+    index: int
+    kind: str
+    label: str
+    maneuver: Maneuver
+    source: str
+    samples: int
+    duration_s: float
+    card_duration_s: float
+    gaps: int
+    nz_rms_error_g: float | None
+    nz_max_error_g: float | None
+    align_lag_s: float | None
+    nz_peak_g: float
+    nz_min_g: float
+    mach_target: float
+    mach_mean: float
+    mach_max_dev: float
+    fuel_start_lb: float
+    fuel_end_lb: float
+    fuel_burned_lb: float  # within the recording
+    fuel_since_previous_lb: float | None  # since the previous recording ended: incl. transition
+    cm_method: str | None = None
+    n_train: int | None = None
+    U: float | None = None
+    U0: float | None = None
+    dU: float | None = None
+    cum_dU: float | None = None
+    true_rmse: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["maneuver"] = self.maneuver.to_dict()
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], file: Any) -> Debrief:
+        try:
+            return build(cls, dict(data), file)
+        except ConfigError as e:
+            raise SortieError(str(e)) from None
+
+
+def flight_quality(
+    index: int,
+    kind: str,
+    m: Maneuver,
+    flight: Flight,
+    columns: Mapping[str, np.ndarray],
+    source: str,
+    previous_fuel_end_lb: float | None,
+) -> Debrief:
+    """The flying half of a debrief, from the recorded columns (no belief fields yet)."""
+    t = np.asarray(columns["time_s"], dtype=float)
+    if t.size < 2:
+        raise SortieError(
+            f"maneuver {index:02d}: only {t.size} telemetry row(s) recorded; "
+            "fly it again with `ftplan fly --force`"
+        )
+    nz = np.asarray(columns["nz_g"], dtype=float)
+    mach = np.asarray(columns["mach"], dtype=float)
+    fuel = np.asarray(columns["fuel_lb"], dtype=float)
+    tr = tracking_error(m, flight, t, nz)
+    fuel_ok = fuel[np.isfinite(fuel)]
+    if fuel_ok.size == 0:
+        raise SortieError(f"maneuver {index:02d}: the fuel column has no values")
+    f0, f1 = float(fuel_ok[0]), float(fuel_ok[-1])
+    return Debrief(
+        index=index,
+        kind=kind,
+        label=m.label(),
+        maneuver=m,
+        source=source,
+        samples=int(t.size),
+        duration_s=float(t[-1] - t[0]),
+        card_duration_s=float(duration_s(m, flight)),
+        gaps=count_gaps(t, flight.sample_rate_hz),
+        nz_rms_error_g=_or_none(tr.rms_g),
+        nz_max_error_g=_or_none(tr.max_g),
+        align_lag_s=_or_none(tr.lag_s),
+        nz_peak_g=float(np.nanmax(nz)),
+        nz_min_g=float(np.nanmin(nz)),
+        mach_target=m.mach,
+        mach_mean=float(np.nanmean(mach)),
+        mach_max_dev=float(np.nanmax(np.abs(mach - m.mach))),
+        fuel_start_lb=f0,
+        fuel_end_lb=f1,
+        fuel_burned_lb=f0 - f1,
+        fuel_since_previous_lb=None if previous_fuel_end_lb is None else previous_fuel_end_lb - f1,
+    )
+
+
+def _or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None

@@ -1,0 +1,221 @@
+"""Sortie metrics (facts.md section 1) and the one-sided Welch test the paper uses.
+
+U_k        = sum_i w_i sigma_k^2(e_i) over the evaluation grid (weights sum to 1),
+             hyperparameters frozen at fit-baseline
+U_0        = U after the three baseline maneuvers
+dU_k       = (U_{k-1} - U_k) / U_0
+dU_tot     = sum_k dU_k over the planner maneuvers
+fuel       = fuel burned over the planner maneuvers including the transitions between them:
+             fuel column at the last row of the last baseline recording minus the fuel column
+             at the last row of the final maneuver's recording (= the sum of the per-maneuver
+             "fuel since the previous recording ended")
+dU/fuel    = dU_tot / fuel_lb  (Table III: 0.342 / 753 = 4.54e-4)
+true RMSE  = sqrt(sum_i w_i (mu_k(e_i) - Cm_true(e_i))^2), stand-in sorties only
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy import stats
+
+from ftplan.errors import SortieError
+
+if TYPE_CHECKING:
+    from ftplan.sortie import Sortie
+
+
+def weighted_uncertainty(variance: np.ndarray, weights: np.ndarray) -> float:
+    """U = sum_i w_i sigma^2(e_i) (facts.md section 1)."""
+    variance = np.asarray(variance, dtype=float)
+    weights = np.asarray(weights, dtype=float)
+    if variance.shape != weights.shape:
+        raise ValueError(f"variance {variance.shape} and weights {weights.shape} differ")
+    return float(weights @ variance)
+
+
+def weighted_rmse(mean: np.ndarray, truth: np.ndarray, weights: np.ndarray) -> float:
+    """sqrt(sum_i w_i (mu_i - c_i)^2); with uniform weights the plain RMSE over the grid."""
+    err = np.asarray(mean, dtype=float) - np.asarray(truth, dtype=float)
+    return float(np.sqrt(np.asarray(weights, dtype=float) @ (err * err)))
+
+
+def delta_u(u0: float, u: Sequence[float]) -> list[float]:
+    """dU_k = (U_{k-1} - U_k) / U_0 for k = 1..K, where u = [U_1, ..., U_K]."""
+    if not u0 > 0:
+        raise ValueError(f"U_0 must be positive, got {u0}")
+    prev = [u0, *u[:-1]]
+    return [(a - b) / u0 for a, b in zip(prev, u, strict=True)]
+
+
+def per_fuel(du_tot: float, fuel_lb: float) -> float:
+    """dU/fuel = dU_tot / fuel_lb; NaN when no fuel was burned (nothing to normalise by)."""
+    return du_tot / fuel_lb if fuel_lb > 0 else math.nan
+
+
+@dataclass(frozen=True)
+class SortieMetrics:
+    """The metrics of one sortie, from its debriefs (planner maneuvers k = 1..K)."""
+
+    name: str
+    policy: str
+    source: str
+    u0: float
+    u: tuple[float, ...]  # U_k after each planner maneuver
+    fuel: tuple[float, ...]  # lb per planner maneuver incl. the transition before it
+    labels: tuple[str, ...]  # card label per planner maneuver
+    tracking_rms_g: tuple[float, ...]  # Nz RMS tracking error per planner maneuver
+    true_rmse: tuple[float | None, ...]  # after baseline (index 0) and each planner maneuver
+    baseline: tuple[dict[str, Any], ...] = field(default=(), compare=False)  # baseline debriefs
+
+    @property
+    def k(self) -> int:
+        return len(self.u)
+
+    @property
+    def du(self) -> list[float]:
+        return delta_u(self.u0, list(self.u)) if self.u else []
+
+    @property
+    def cum_du(self) -> list[float]:
+        return list(np.cumsum(self.du)) if self.u else []
+
+    @property
+    def du_tot(self) -> float:
+        return float(sum(self.du))
+
+    @property
+    def fuel_lb(self) -> float:
+        return float(sum(self.fuel))
+
+    @property
+    def du_per_fuel(self) -> float:
+        return per_fuel(self.du_tot, self.fuel_lb)
+
+    @property
+    def final_true_rmse(self) -> float | None:
+        return self.true_rmse[-1] if self.true_rmse else None
+
+    @property
+    def has_truth(self) -> bool:
+        return bool(self.true_rmse) and all(v is not None for v in self.true_rmse)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "policy": self.policy,
+            "source": self.source,
+            "k": self.k,
+            "U0": self.u0,
+            "U": list(self.u),
+            "dU": self.du,
+            "cum_dU": self.cum_du,
+            "dU_tot": self.du_tot,
+            "fuel": list(self.fuel),
+            "fuel_lb": self.fuel_lb,
+            "dU_per_fuel": _finite_or_none(self.du_per_fuel),
+            "true_rmse": list(self.true_rmse),
+            "final_true_rmse": self.final_true_rmse,
+            "tracking_rms_g": list(self.tracking_rms_g),
+            "cards": list(self.labels),
+        }
+
+    @classmethod
+    def from_sortie(cls, sortie: Sortie) -> SortieMetrics:
+        """Read fit.yaml and the debriefs; a sortie not yet fitted has no metrics."""
+        from ftplan.sortie import read_mapping
+
+        fit_path = sortie.model_dir / "fit.yaml"
+        if not fit_path.exists():
+            raise SortieError(
+                f"{sortie.path}: no metrics before fit-baseline (run `{sortie.next_command()}`)"
+            )
+        fit = read_mapping(fit_path)
+        u0 = _number(fit, "U0", fit_path)
+        rmse0 = fit.get("true_rmse")
+        baseline, planned = [], []
+        for slot in sortie.slots():
+            if not slot.updated:
+                continue
+            d = sortie.read_debrief(slot)
+            (baseline if slot.kind == "baseline" else planned).append((slot, d))
+        u, fuel, labels, track, rmse = [], [], [], [], [rmse0]
+        for slot, d in planned:
+            u.append(_number(d, "U", slot.debrief_path))
+            fuel.append(_number(d, "fuel_since_previous_lb", slot.debrief_path))
+            labels.append(str(d.get("label", "")))
+            track.append(_number(d, "nz_rms_error_g", slot.debrief_path, allow_none=True))
+            rmse.append(d.get("true_rmse"))
+        return cls(
+            name=sortie.name,
+            policy=sortie.policy,
+            source=sortie.source,
+            u0=u0,
+            u=tuple(u),
+            fuel=tuple(fuel),
+            labels=tuple(labels),
+            tracking_rms_g=tuple(track),
+            true_rmse=tuple(None if v is None else float(v) for v in rmse),
+            baseline=tuple(d for _, d in baseline),
+        )
+
+
+def _number(d: dict[str, Any], key: str, path: Any, allow_none: bool = False) -> float:
+    v = d.get(key)
+    if v is None and allow_none:
+        return math.nan
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SortieError(f"{path}: {key}: expected a number, got {v!r}")
+    return float(v)
+
+
+def _finite_or_none(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (ddof = 1, as in the paper's Table III)."""
+    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if x.size == 0:
+        return math.nan, math.nan
+    sd = float(np.std(x, ddof=1)) if x.size > 1 else math.nan
+    return float(np.mean(x)), sd
+
+
+@dataclass(frozen=True)
+class WelchResult:
+    t: float
+    df: float
+    p: float
+
+
+def welch_greater(a: Sequence[float], b: Sequence[float]) -> WelchResult:
+    """One-sided Welch t-test of H1: mean(a) > mean(b) (scipy, equal_var=False)."""
+    xa = np.asarray([v for v in a if v is not None and math.isfinite(v)], dtype=float)
+    xb = np.asarray([v for v in b if v is not None and math.isfinite(v)], dtype=float)
+    if xa.size < 2 or xb.size < 2:
+        return WelchResult(math.nan, math.nan, math.nan)
+    va, vb = xa.var(ddof=1) / xa.size, xb.var(ddof=1) / xb.size
+    if va + vb == 0.0:  # identical constant samples: the test is undefined
+        return WelchResult(math.nan, math.nan, math.nan)
+    res = stats.ttest_ind(xa, xb, equal_var=False, alternative="greater")
+    df = (va + vb) ** 2 / (va**2 / (xa.size - 1) + vb**2 / (xb.size - 1))
+    return WelchResult(float(res.statistic), float(df), float(res.pvalue))
+
+
+def welch_from_stats(
+    mean_a: float, sd_a: float, n_a: int, mean_b: float, sd_b: float, n_b: int
+) -> WelchResult:
+    """The same test from summary statistics (how the paper computed its p-values)."""
+    va, vb = sd_a**2 / n_a, sd_b**2 / n_b
+    t = (mean_a - mean_b) / math.sqrt(va + vb)
+    # Welch-Satterthwaite degrees of freedom
+    df = (va + vb) ** 2 / (va**2 / (n_a - 1) + vb**2 / (n_b - 1))
+    return WelchResult(t, df, float(stats.t.sf(t, df)))

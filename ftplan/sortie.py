@@ -1,0 +1,532 @@
+"""The sortie folder: one class that creates, loads and saves a sortie on disk.
+
+Layout (documented for users in sorties/README.md):
+
+    sortie.yaml              policy, seed, source, aircraft, created, ftplan version
+    config.yaml              the settings snapshot (Settings.to_dict(); load_settings() reads it)
+    events.jsonl             append-only event log, one JSON object per line
+    maneuvers/NN_<kind>/     one per maneuver, NN = 01, 02, ...; kind = baseline | planned
+        card.yaml            the card that was (or is to be) flown
+        telemetry.csv        the recorder's CSV (never overwritten; --force moves it aside)
+        recording.yaml       how the recording ended (frames, duration, source)
+        debrief.yaml         written by update
+        discarded/           recordings moved aside by --force / discard
+    model/                   written by fit-baseline, refreshed by each planned update
+        aero.yaml            fitted lift / fuel-flow / trim models
+        gp.npz               GP training inputs/targets, hyperparameters, input scaling
+        grid.npz             evaluation grid, weights (and true Cm on the stand-in)
+        fit.yaml             U_0 and the frozen hyperparameters, for reading by eye
+    plans/NN/                one per planned maneuver NN
+        rationale.json       the planner's rationale (per-candidate J_acq, N, Q, ...)
+        candidates.npz       every candidate's synthesized trajectory and fuel
+
+The phase (which command comes next) is derived from what is on disk, so a folder left by a
+killed process is still loadable and tells what to do next. Every write is atomic (temp file,
+fsync, os.replace).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime as _dt
+import io
+import json
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from enum import Enum, StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ftplan import __version__
+from ftplan.config import Settings, build, load_settings, read_yaml
+from ftplan.errors import ConfigError, SortieError
+from ftplan.maneuvers import Maneuver
+
+POLICIES = ("mcts", "greedy", "fixed")
+SOURCES = ("xplane", "sim")
+KINDS = ("baseline", "planned")
+_SLOT_RE = re.compile(r"^(\d{2})_(baseline|planned)$")
+
+
+class Phase(StrEnum):
+    """What the sortie needs next; the value is the CLI command that does it."""
+
+    FLY = "fly"
+    UPDATE = "update"
+    FIT_BASELINE = "fit-baseline"
+    PLAN = "plan"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class SortieInfo:
+    """sortie.yaml."""
+
+    policy: str
+    seed: int
+    source: str
+    aircraft: str
+    created: str
+    ftplan_version: str
+
+
+@dataclass(frozen=True)
+class Card:
+    """A maneuver card: what to fly next and why (card.yaml)."""
+
+    index: int  # 1-based position in the sortie
+    kind: str  # baseline | planned
+    k: int  # 1-based position within its kind
+    total: int  # how many cards of this kind the sortie has
+    maneuver: Maneuver
+    expected_duration_s: float
+    expected_fuel_lb: float | None = None  # base + transition fuel, once the models exist
+    rationale: str | None = None  # one-line summary of why (planned cards)
+
+    @property
+    def slot(self) -> str:
+        return f"{self.index:02d}_{self.kind}"
+
+    def title(self) -> str:
+        return f"{self.kind} {self.k}/{self.total}: {self.maneuver.label()}"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["maneuver"] = self.maneuver.to_dict()
+        return d
+
+
+@dataclass(frozen=True)
+class ManeuverSlot:
+    """One maneuvers/NN_<kind>/ folder as found on disk."""
+
+    index: int
+    kind: str
+    path: Path
+
+    @property
+    def card_path(self) -> Path:
+        return self.path / "card.yaml"
+
+    @property
+    def telemetry_path(self) -> Path:
+        return self.path / "telemetry.csv"
+
+    @property
+    def recording_path(self) -> Path:
+        return self.path / "recording.yaml"
+
+    @property
+    def debrief_path(self) -> Path:
+        return self.path / "debrief.yaml"
+
+    @property
+    def recorded(self) -> bool:
+        return self.telemetry_path.exists()
+
+    @property
+    def updated(self) -> bool:
+        return self.debrief_path.exists()
+
+
+# --------------------------------------------------------------------------- atomic files
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write via a temp file in the same folder, fsync, then os.replace: never a torn file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(folder: Path) -> None:
+    # Make the rename itself durable; not every platform lets a folder be opened.
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
+def atomic_write_yaml(path: Path, data: Any) -> None:
+    atomic_write_text(path, yaml.safe_dump(_plain(data), sort_keys=False))
+
+
+def atomic_write_json(path: Path, data: Any) -> None:
+    atomic_write_text(path, json.dumps(_plain(data), indent=1) + "\n")
+
+
+def atomic_write_npz(path: Path, **arrays: Any) -> None:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _plain(obj: Any) -> Any:
+    """numpy scalars/arrays and tuples to plain YAML/JSON types."""
+    if isinstance(obj, Maneuver):
+        return obj.to_dict()
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Enum):
+        return obj.value
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and obj != obj:  # NaN is not YAML/JSON-portable
+        return None
+    return obj
+
+
+def read_mapping(path: Path) -> dict[str, Any]:
+    """A YAML file that must hold a mapping; one-line SortieError otherwise."""
+    try:
+        data = read_yaml(path)
+    except ConfigError as e:
+        raise SortieError(str(e)) from None
+    if not isinstance(data, dict):
+        raise SortieError(f"{path}: expected a mapping, the file is empty or hand-edited")
+    return data
+
+
+def read_json(path: Path) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as e:
+        raise SortieError(f"{path}: cannot read: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise SortieError(f"{path}: not valid JSON at line {e.lineno}") from None
+
+
+def read_npz(path: Path, required: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Load every array of an .npz eagerly; missing keys or a bad zip give one line."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise SortieError(f"{path}: missing") from None
+    except (OSError, ValueError, EOFError) as e:
+        raise SortieError(f"{path}: not a readable .npz file ({e.__class__.__name__})") from None
+    except Exception as e:  # zipfile.BadZipFile and friends
+        raise SortieError(f"{path}: corrupt .npz file ({e.__class__.__name__})") from None
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise SortieError(f"{path}: missing array(s) {', '.join(missing)}")
+    return data
+
+
+def move_aside(path: Path) -> Path:
+    """Move a file into a discarded/ folder beside it under a timestamped name; return it."""
+    path = Path(path)
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
+    dest = path.parent / "discarded" / f"{path.stem}-{stamp}{path.suffix}"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    os.replace(path, dest)
+    _fsync_dir(path.parent)
+    return dest
+
+
+def now_iso() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds").replace("+00:00", "Z")
+
+
+# --------------------------------------------------------------------------- the folder
+
+
+class Sortie:
+    """A sortie folder. Create with Sortie.create, open with Sortie.load."""
+
+    def __init__(self, path: Path, info: SortieInfo, settings: Settings) -> None:
+        self.path = Path(path)
+        self.info = info
+        self.settings = settings
+
+    # ---- construction
+
+    @classmethod
+    def create(
+        cls,
+        path: str | Path,
+        policy: str,
+        settings: Settings,
+        seed: int = 0,
+        source: str = "xplane",
+    ) -> Sortie:
+        path = Path(path)
+        if policy not in POLICIES:
+            raise SortieError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")
+        if source not in SOURCES:
+            raise SortieError(f"unknown source {source!r}: choose one of {', '.join(SOURCES)}")
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise SortieError(f"{path}: already exists and is not empty; choose a new folder")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise SortieError(f"{path}: cannot create the folder: {e.strerror}") from None
+        info = SortieInfo(
+            policy=policy,
+            seed=int(seed),
+            source=source,
+            aircraft=settings.aircraft.name,
+            created=now_iso(),
+            ftplan_version=__version__,
+        )
+        atomic_write_yaml(path / "config.yaml", settings.to_dict())
+        atomic_write_yaml(path / "sortie.yaml", dataclasses.asdict(info))
+        for sub in ("maneuvers", "model", "plans"):
+            (path / sub).mkdir(exist_ok=True)
+        sortie = cls(path, info, load_settings(path / "config.yaml"))
+        sortie.log("created", policy=policy, seed=int(seed), source=source)
+        return sortie
+
+    @classmethod
+    def load(cls, path: str | Path) -> Sortie:
+        path = Path(path)
+        if not path.is_dir():
+            raise SortieError(f"{path}: no such sortie folder (create one with `ftplan new`)")
+        if not (path / "sortie.yaml").exists():
+            raise SortieError(f"{path}: not a sortie folder (no sortie.yaml)")
+        data = read_mapping(path / "sortie.yaml")
+        try:
+            info: SortieInfo = build(SortieInfo, data, path / "sortie.yaml")
+        except ConfigError as e:
+            raise SortieError(str(e)) from None
+        if info.policy not in POLICIES:
+            raise SortieError(
+                f"{path / 'sortie.yaml'}: policy: {info.policy!r} is not one of "
+                f"{', '.join(POLICIES)}"
+            )
+        if info.source not in SOURCES:
+            raise SortieError(
+                f"{path / 'sortie.yaml'}: source: {info.source!r} is not one of "
+                f"{', '.join(SOURCES)}"
+            )
+        try:
+            settings = load_settings(path / "config.yaml")
+        except ConfigError as e:
+            raise SortieError(str(e)) from None
+        sortie = cls(path, info, settings)
+        sortie.events()  # validates the log
+        sortie.slots()  # validates the maneuver folders
+        return sortie
+
+    # ---- identity
+
+    @property
+    def policy(self) -> str:
+        return self.info.policy
+
+    @property
+    def seed(self) -> int:
+        return self.info.seed
+
+    @property
+    def source(self) -> str:
+        return self.info.source
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def n_baseline(self) -> int:
+        return len(self.settings.baseline)
+
+    @property
+    def n_planned(self) -> int:
+        return self.settings.planner_maneuvers
+
+    # ---- paths
+
+    @property
+    def model_dir(self) -> Path:
+        return self.path / "model"
+
+    def plan_dir(self, index: int) -> Path:
+        return self.path / "plans" / f"{index:02d}"
+
+    def slot_for(self, index: int) -> ManeuverSlot:
+        kind = "baseline" if index <= self.n_baseline else "planned"
+        return ManeuverSlot(index, kind, self.path / "maneuvers" / f"{index:02d}_{kind}")
+
+    def slots(self) -> list[ManeuverSlot]:
+        """The maneuver folders on disk, in order; validates names and numbering."""
+        root = self.path / "maneuvers"
+        if not root.is_dir():
+            raise SortieError(f"{root}: missing (the sortie folder is incomplete)")
+        found = []
+        for p in sorted(root.iterdir()):
+            if p.name.startswith("."):
+                continue
+            m = _SLOT_RE.match(p.name)
+            if not m or not p.is_dir():
+                raise SortieError(
+                    f"{p}: unexpected entry (maneuver folders are NN_baseline or NN_planned)"
+                )
+            found.append(ManeuverSlot(int(m.group(1)), m.group(2), p))
+        for i, s in enumerate(found, start=1):
+            expected = self.slot_for(i)
+            if s.index != i or s.kind != expected.kind:
+                raise SortieError(f"{s.path}: out of sequence, expected {expected.path.name}")
+        return found
+
+    # ---- phase
+
+    @property
+    def has_model(self) -> bool:
+        return (self.model_dir / "gp.npz").exists()
+
+    @property
+    def phase(self) -> Phase:
+        slots = self.slots()
+        last = slots[-1] if slots else None
+        if last is not None and last.recorded and not last.updated:
+            return Phase.UPDATE
+        if last is not None and not last.recorded:
+            return Phase.FLY
+        done = {k: sum(1 for s in slots if s.kind == k and s.updated) for k in KINDS}
+        if done["baseline"] < self.n_baseline:
+            return Phase.FLY
+        if not self.has_model:
+            return Phase.FIT_BASELINE
+        if done["planned"] < self.n_planned:
+            return Phase.PLAN
+        return Phase.DONE
+
+    def next_command(self) -> str:
+        ph = self.phase
+        if ph is Phase.DONE:
+            return f"ftplan report {self.path}"
+        return f"ftplan {ph.value} {self.path}"
+
+    def require_phase(self, command: str, *allowed: Phase) -> Phase:
+        """Raise a one-line SortieError unless the sortie is in one of the allowed phases."""
+        ph = self.phase
+        if ph in allowed:
+            return ph
+        if ph is Phase.DONE:
+            raise SortieError(
+                f"{self.path}: the sortie is complete; `ftplan {command}` has "
+                f"nothing to do (run `ftplan report {self.path}`)"
+            )
+        raise SortieError(
+            f"{self.path}: phase is '{ph.value}', not ready for `ftplan {command}`; "
+            f"run `{self.next_command()}` first"
+        )
+
+    # ---- cards
+
+    def pending_slot(self) -> ManeuverSlot | None:
+        """The newest maneuver folder if its card has not been recorded yet."""
+        slots = self.slots()
+        if slots and not slots[-1].recorded:
+            return slots[-1]
+        return None
+
+    def write_card(self, card: Card) -> ManeuverSlot:
+        slot = self.slot_for(card.index)
+        if slot.kind != card.kind:
+            raise SortieError(f"card {card.index} is {card.kind} but slot is {slot.kind}")
+        if slot.recorded:
+            raise SortieError(f"{slot.telemetry_path}: already recorded; its card cannot change")
+        atomic_write_yaml(slot.card_path, card.to_dict())
+        self.log("card", index=card.index, kind=card.kind, maneuver=card.maneuver.to_dict())
+        return slot
+
+    def read_card(self, slot: ManeuverSlot) -> Card:
+        data = read_mapping(slot.card_path)
+        try:
+            card: Card = build(Card, data, slot.card_path)
+        except ConfigError as e:
+            raise SortieError(str(e)) from None
+        if card.index != slot.index or card.kind != slot.kind:
+            raise SortieError(
+                f"{slot.card_path}: index/kind {card.index}/{card.kind} do not "
+                f"match the folder {slot.path.name}"
+            )
+        return card
+
+    def cards(self) -> list[Card]:
+        return [self.read_card(s) for s in self.slots() if s.card_path.exists()]
+
+    # ---- debriefs (the YAML; debrief.py gives it meaning)
+
+    def read_debrief(self, slot: ManeuverSlot) -> dict[str, Any]:
+        return read_mapping(slot.debrief_path)
+
+    def debriefs(self) -> list[dict[str, Any]]:
+        return [self.read_debrief(s) for s in self.slots() if s.updated]
+
+    # ---- event log
+
+    def log(self, event: str, **fields: Any) -> None:
+        """Append one event (fsync'd) to events.jsonl; the log is never rewritten."""
+        rec = {"time": now_iso(), "event": event, **_plain(fields)}
+        line = json.dumps(rec, separators=(",", ":")) + "\n"
+        with open(self.path / "events.jsonl", "a", encoding="utf-8") as f:
+            f.write(line)
+            f.flush()
+            os.fsync(f.fileno())
+
+    def events(self) -> list[dict[str, Any]]:
+        p = self.path / "events.jsonl"
+        if not p.exists():
+            raise SortieError(f"{p}: missing (the sortie folder is incomplete)")
+        out = []
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                raise SortieError(f"{p}: line {n} is not valid JSON") from None
+            if not isinstance(rec, dict) or "event" not in rec:
+                raise SortieError(f"{p}: line {n} is not an event record")
+            out.append(rec)
+        return out
+
+    # ---- convenience
+
+    def iter_recorded(self) -> Iterator[ManeuverSlot]:
+        yield from (s for s in self.slots() if s.recorded)
+
+    def remove_tree(self, path: Path) -> None:
+        """Remove a folder inside this sortie (used only for stale, unrecorded plan output)."""
+        path = Path(path)
+        if self.path.resolve() not in path.resolve().parents:
+            raise SortieError(f"{path}: outside the sortie folder")
+        shutil.rmtree(path, ignore_errors=True)
+
+    def __repr__(self) -> str:
+        return f"Sortie({str(self.path)!r}, policy={self.policy!r})"

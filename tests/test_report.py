@@ -1,0 +1,93 @@
+"""Metrics against hand computations; Welch against the hand formula and the paper's p-value."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from ftplan.metrics import (
+    SortieMetrics,
+    delta_u,
+    mean_sd,
+    per_fuel,
+    weighted_rmse,
+    weighted_uncertainty,
+    welch_from_stats,
+    welch_greater,
+)
+
+
+def test_delta_u_by_hand():
+    # U_0 = 2.0, then U = 1.5, 1.2, 1.1 -> dU = 0.25, 0.15, 0.05, total 0.45 = (2.0 - 1.1) / 2.0
+    du = delta_u(2.0, [1.5, 1.2, 1.1])
+    assert du == pytest.approx([0.25, 0.15, 0.05])
+    assert sum(du) == pytest.approx((2.0 - 1.1) / 2.0)
+
+
+def test_paper_table_iii_per_fuel_definition():
+    # facts.md section 1: Table III is consistent with dU/fuel = dU_tot / fuel_lb
+    assert per_fuel(0.342, 753.0) == pytest.approx(4.54e-4, abs=5e-7)
+    assert per_fuel(0.317, 929.0) == pytest.approx(3.41e-4, abs=5e-7)
+    assert per_fuel(0.358, 1667.0) == pytest.approx(2.15e-4, abs=5e-7)
+    assert math.isnan(per_fuel(0.3, 0.0))
+
+
+def test_weighted_uncertainty_and_rmse():
+    var = np.array([1.0, 4.0, 9.0])
+    w = np.array([0.5, 0.25, 0.25])
+    assert weighted_uncertainty(var, w) == pytest.approx(0.5 + 1.0 + 2.25)
+    mu, truth = np.array([1.0, 2.0, 3.0]), np.array([1.0, 0.0, 3.0])
+    assert weighted_rmse(mu, truth, np.full(3, 1 / 3)) == pytest.approx(math.sqrt(4 / 3))
+
+
+def test_sortie_metrics_aggregates():
+    m = SortieMetrics(
+        name="s",
+        policy="mcts",
+        source="sim",
+        u0=1.0,
+        u=(0.8, 0.7),
+        fuel=(100.0, 150.0),
+        labels=("a", "b"),
+        tracking_rms_g=(0.02, 0.03),
+        true_rmse=(0.05, 0.04, 0.03),
+    )
+    assert m.du == pytest.approx([0.2, 0.1])
+    assert m.cum_du == pytest.approx([0.2, 0.3])
+    assert m.du_tot == pytest.approx(0.3)
+    assert m.fuel_lb == 250.0
+    assert m.du_per_fuel == pytest.approx(0.3 / 250.0)
+    assert m.final_true_rmse == 0.03 and m.has_truth
+
+
+def test_mean_sd_is_sample_sd():
+    assert mean_sd([1.0, 2.0, 3.0, 4.0]) == pytest.approx((2.5, math.sqrt(5 / 3)))
+
+
+def test_welch_matches_hand_formula():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(1.0, 0.3, 8), rng.normal(0.8, 0.6, 8)
+    res = welch_greater(a, b)
+    va, vb = a.var(ddof=1) / 8, b.var(ddof=1) / 8
+    t = (a.mean() - b.mean()) / math.sqrt(va + vb)
+    df = (va + vb) ** 2 / (va**2 / 7 + vb**2 / 7)
+    assert res.t == pytest.approx(t)
+    assert res.df == pytest.approx(df)
+    assert res.p == pytest.approx(1.0 - stats.t.cdf(t, df))
+    summary = welch_from_stats(a.mean(), a.std(ddof=1), 8, b.mean(), b.std(ddof=1), 8)
+    assert summary.p == pytest.approx(res.p)
+
+
+def test_welch_reproduces_paper_mcts_vs_greedy():
+    # Sec. V: "MCTS-wIVR significantly outperforms Greedy-wIVR (p = 0.034)" for dU_tot,
+    # from Table III: 0.342 (26) vs 0.317 (25), n = 8 each.
+    res = welch_from_stats(0.342, 0.026, 8, 0.317, 0.025, 8)
+    assert res.p == pytest.approx(0.034, abs=0.002)
+
+
+def test_welch_undefined_cases_are_nan():
+    assert math.isnan(welch_greater([1.0], [0.0, 1.0]).p)
+    assert math.isnan(welch_greater([1.0, 1.0], [0.0, 0.0]).p)
