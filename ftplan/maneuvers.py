@@ -3,6 +3,9 @@
 A maneuver a = [M, gdot_up, gdot_down, g_peak, g_min] (Sec. IV-D). Its load-factor profile is
   steady 1 g (steady_segment_s) -> ramp up at gdot_up to g_peak -> (hold) -> ramp at gdot_down to
   g_min -> (hold) -> return to 1 g at the configured return rate -> steady 1 g (steady_segment_s).
+
+Trajectory synthesis (`Candidate`, `synthesize`, `transition_fuel_lb`) turns a maneuver into its
+predicted states in GP input space, base fuel and transition fuel (Sec. III, IV-D).
 """
 
 from __future__ import annotations
@@ -14,8 +17,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ftplan.atmosphere import (
+    G0_FPS2,
+    density_slugft3,
+    dynamic_pressure_psf,
+    knots_between,
+    speed_of_sound_fps,
+)
+
 if TYPE_CHECKING:
-    from ftplan.config import ActionSpace, Flight
+    from ftplan.aero import AeroModels
+    from ftplan.config import ActionSpace, Flight, Settings
 
 _FIELDS = ("mach", "gdot_up", "gdot_down", "g_peak", "g_min")
 
@@ -139,3 +151,78 @@ def load_factor_profile(m: Maneuver, flight: Flight) -> tuple[np.ndarray, np.nda
 
 def duration_s(m: Maneuver, flight: Flight) -> float:
     return profile_segments(m, flight).t_end
+
+
+# --------------------------------------------------------------------------- trajectory synthesis
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """A maneuver with its predicted trajectory in GP input space (Sec. IV-D).
+
+    states: (n, 8) array in ftplan.belief.STATE_NAMES order, sampled at the flight's sample rate.
+    base_fuel_lb: fuel flow integrated over the maneuver. fuel_flow_pps: the fuel-flow model at
+    the maneuver's Mach and the reference altitude (used for the transition fuel to this Mach).
+    """
+
+    maneuver: Maneuver
+    states: np.ndarray
+    base_fuel_lb: float
+    duration_s: float
+    fuel_flow_pps: float
+    time_s: np.ndarray | None = None
+
+
+def synthesize(
+    m: Maneuver, models: AeroModels, settings: Settings, weight_lb: float | None = None
+) -> Candidate:
+    """Predicted 5 Hz trajectory of porpoise `m` (Sec. IV-D).
+
+    M constant; rho, qbar from the ISA at the reference altitude; P = R = 0;
+    Q(t) = (G(t) - 1) g / (M a_inf) (a_n ~ V Q); alpha(t) from the inverted fitted lift model with
+    C_L(G) = G W / (qbar S); de from the trim fit at qbar (constant over the maneuver). W defaults
+    to zero-fuel weight + flight.initial_fuel_lb; pass the current weight when known.
+    """
+    flight, ac = settings.flight, settings.aircraft
+    h = flight.reference_altitude_ft
+    t, g = load_factor_profile(m, flight)
+    rho = float(density_slugft3(h))
+    a_inf = float(speed_of_sound_fps(h))
+    qbar = float(dynamic_pressure_psf(m.mach, h))
+    w = ac.zero_fuel_weight_lb + flight.initial_fuel_lb if weight_lb is None else float(weight_lb)
+    n = t.size
+    states = np.empty((n, 8))
+    states[:, 0] = m.mach
+    states[:, 1] = rho
+    states[:, 2] = qbar
+    states[:, 3] = 0.0
+    states[:, 4] = (g - 1.0) * G0_FPS2 / (m.mach * a_inf)
+    states[:, 5] = 0.0
+    states[:, 6] = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
+    states[:, 7] = float(models.trim.de_rad(qbar))
+    flow = float(models.fuel.flow_pps(m.mach, h))
+    dur = duration_s(m, flight)
+    # Constant M and h -> constant fuel flow, so the integral is flow * duration.
+    return Candidate(m, states, flow * dur, dur, flow, t)
+
+
+def transition_fuel_from_flow(
+    mach_from: float, mach_to: float, flow_pps: float, settings: Settings
+) -> float:
+    """f_trans = max(dU, 0) k_accel mdot + |min(dU, 0)| k_decel mdot (Sec. III), in lb.
+
+    dU is the true-airspeed change in knots at the reference altitude; k_accel / k_decel are read
+    as seconds of fuel flow per knot (lb per knot per lb/s), so the product is lb.
+    """
+    du = knots_between(mach_from, mach_to, settings.flight.reference_altitude_ft)
+    r = settings.reward
+    return max(du, 0.0) * r.k_accel * flow_pps + abs(min(du, 0.0)) * r.k_decel * flow_pps
+
+
+def transition_fuel_lb(
+    mach_from: float, mach_to: float, models: AeroModels, settings: Settings
+) -> float:
+    """Transition fuel from `mach_from` to `mach_to` (lb); mdot is taken at the target Mach
+    and the reference altitude, the same mdot as the target maneuver's base fuel."""
+    flow = float(models.fuel.flow_pps(mach_to, settings.flight.reference_altitude_ft))
+    return transition_fuel_from_flow(mach_from, mach_to, flow, settings)

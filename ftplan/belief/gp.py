@@ -1,0 +1,337 @@
+"""Exact GP posterior of Cm over the 8-D state (paper eqs. 1-2; Rasmussen & Williams Alg. 2.1).
+
+Prior: Cm ~ GP(m(x), k(x, x')) with m the Morelli mean and k Matern-5/2 ARD on min-max scaled
+inputs; observations y = Cm + eps, eps ~ N(0, sigma_n^2) with sigma_n^2 fixed (1e-4).
+
+Hyperparameters: Nelder-Mead on the log marginal likelihood over log length scales (the paper's
+choice). The signal variance: with `gp.optimize_signal_variance: true` (default) its log is a
+ninth Nelder-Mead coordinate, started at the variance of the residuals y - m(X) (Cm residuals are
+~1e-3, far from 1, and with sigma_n^2 fixed it cannot be concentrated out); with `false` it is
+held at 1. Hyperparameters are then frozen: `add_data` only extends the posterior.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import minimize
+
+from ftplan.belief.kernel import Matern52ARD
+from ftplan.belief.mean import MorelliMean
+from ftplan.belief.scaling import InputScaling
+from ftplan.errors import FtplanError, NumericalError
+
+if TYPE_CHECKING:
+    from ftplan.config import Settings
+
+NPZ_FORMAT = 1
+_SIGNAL_VARIANCE_BOUNDS = (1e-8, 1e4)
+
+
+def cholesky_with_jitter(
+    k: np.ndarray, noise_variance: float, jitter: tuple[float, ...]
+) -> tuple[np.ndarray, float]:
+    """Lower Cholesky factor of K + (sigma_n^2 + j) I for the first jitter j that works.
+
+    Raises NumericalError with advice if none does (R&W Alg. 2.1 step 2, made robust).
+    """
+    n = k.shape[0]
+    eye = np.eye(n)
+    for j in jitter:
+        try:
+            return sla.cholesky(k + (noise_variance + j) * eye, lower=True, check_finite=True), j
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+    raise NumericalError(
+        f"GP covariance ({n} points) is not positive definite even with jitter {max(jitter):g}: "
+        "check the training data for NaNs, or add a larger value to gp.jitter"
+    )
+
+
+class BeliefFileError(FtplanError):
+    """A stored GP belief file is missing, unreadable or not a ftplan belief."""
+
+
+class GPBelief:
+    """GP posterior over Cm given training states X (n, 8) in STATE_NAMES order and values y.
+
+    `predict(Xs) -> (mean, var)` gives the latent (noise-free) posterior; `add_data` conditions
+    on more data with hyperparameters and input scaling unchanged.
+    """
+
+    def __init__(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        *,
+        kernel: Matern52ARD,
+        mean: MorelliMean,
+        noise_variance: float,
+        scaling: InputScaling | None = None,
+        jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6),
+    ) -> None:
+        x = np.atleast_2d(np.asarray(x, float))
+        y = np.asarray(y, float).ravel()
+        if x.shape[0] != y.size or x.shape[0] == 0:
+            raise NumericalError(f"GP needs matching, non-empty X and y (got {x.shape}, {y.size})")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise NumericalError("GP training data contain NaN or infinite values")
+        self.x = x
+        self.y = y
+        self.kernel = kernel
+        self.mean = mean
+        self.noise_variance = float(noise_variance)
+        self.scaling = scaling if scaling is not None else InputScaling.from_data(x)
+        self.jitter = tuple(jitter)
+        self.fit_report: dict[str, float | int | bool] = {}  # filled by fit()
+        self._factorize()
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def from_settings(
+        cls,
+        x: np.ndarray,
+        y: np.ndarray,
+        settings: Settings,
+        length_scales: np.ndarray,
+        signal_variance: float,
+        scaling: InputScaling | None = None,
+    ) -> GPBelief:
+        """Posterior with given (not optimised) hyperparameters and the configured mean/noise."""
+        return cls(
+            x,
+            y,
+            kernel=Matern52ARD(np.asarray(length_scales, float), float(signal_variance)),
+            mean=morelli_mean_from_settings(settings),
+            noise_variance=settings.gp.noise_variance,
+            scaling=scaling,
+            jitter=settings.gp.jitter,
+        )
+
+    @classmethod
+    def fit(cls, x: np.ndarray, y: np.ndarray, settings: Settings) -> GPBelief:
+        """Fix the input scaling from X, then maximise the log marginal likelihood by
+        Nelder-Mead over log length scales (and log signal variance, see module doc)."""
+        gp = settings.gp
+        x = np.atleast_2d(np.asarray(x, float))
+        y = np.asarray(y, float).ravel()
+        mean = morelli_mean_from_settings(settings)
+        scaling = InputScaling.from_data(x)
+        z = scaling.transform(x)
+        resid = y - mean(x)
+        d = x.shape[1]
+        lo, hi = np.log(gp.length_scale_bounds[0]), np.log(gp.length_scale_bounds[1])
+        bounds = [(lo, hi)] * d
+        theta0 = [np.log(gp.initial_length_scale)] * d
+        s2_fixed = 1.0
+        if gp.optimize_signal_variance:
+            s2_0 = float(np.clip(np.var(resid), *_SIGNAL_VARIANCE_BOUNDS))
+            s2_0 = max(s2_0, gp.noise_variance)
+            theta0.append(np.log(s2_0))
+            bounds.append(tuple(np.log(_SIGNAL_VARIANCE_BOUNDS)))
+
+        def nll(theta: np.ndarray) -> float:
+            ls = np.exp(theta[:d])
+            s2 = float(np.exp(theta[d])) if gp.optimize_signal_variance else s2_fixed
+            k = Matern52ARD(ls, s2)(z)
+            try:
+                chol, _ = cholesky_with_jitter(k, gp.noise_variance, gp.jitter)
+            except NumericalError:
+                return 1e25  # a region Nelder-Mead should leave
+            return -_log_marginal_likelihood(chol, resid)
+
+        res = minimize(
+            nll,
+            np.array(theta0),
+            method="Nelder-Mead",
+            bounds=bounds,
+            options={"maxiter": gp.max_iterations, "xatol": 1e-4, "fatol": 1e-6},
+        )
+        theta = res.x if np.isfinite(res.fun) and res.fun < nll(np.array(theta0)) else theta0
+        theta = np.asarray(theta, float)
+        ls = np.exp(theta[:d])
+        s2 = float(np.exp(theta[d])) if gp.optimize_signal_variance else s2_fixed
+        belief = cls(
+            x,
+            y,
+            kernel=Matern52ARD(ls, s2),
+            mean=mean,
+            noise_variance=gp.noise_variance,
+            scaling=scaling,
+            jitter=gp.jitter,
+        )
+        belief.fit_report = {
+            "log_marginal_likelihood": belief.log_marginal_likelihood(),
+            "iterations": int(res.nit),
+            "converged": bool(res.success),
+        }
+        return belief
+
+    # ------------------------------------------------------------------ posterior
+
+    def _factorize(self) -> None:
+        # R&W Alg. 2.1: L = chol(K + sigma_n^2 I), alpha = L^T \ (L \ (y - m)).
+        self._z = self.scaling.transform(self.x)
+        self._resid = self.y - self.mean(self.x)
+        k = self.kernel(self._z)
+        self._chol, self.jitter_used = cholesky_with_jitter(k, self.noise_variance, self.jitter)
+        self._alpha = sla.cho_solve((self._chol, True), self._resid, check_finite=False)
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def cholesky(self) -> np.ndarray:
+        """Lower factor L of K(X, X) + (sigma_n^2 + jitter) I (read-only use)."""
+        return self._chol
+
+    @property
+    def train_scaled(self) -> np.ndarray:
+        """Training inputs in scaled [0, 1] coordinates."""
+        return self._z
+
+    @property
+    def observation_variance(self) -> float:
+        """sigma_n^2 plus the jitter the factorisation needed: the diagonal added to K."""
+        return self.noise_variance + self.jitter_used
+
+    def scaled(self, states: np.ndarray) -> np.ndarray:
+        return self.scaling.transform(states)
+
+    def predict(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Posterior mean and latent variance at states (m, 8) (paper eqs. 1-2)."""
+        xs = np.atleast_2d(np.asarray(states, float))
+        ks = self.kernel(self._z, self.scaled(xs))
+        mu = self.mean(xs) + ks.T @ self._alpha
+        v = sla.solve_triangular(self._chol, ks, lower=True, check_finite=False)
+        var = self.kernel.diag(xs) - np.einsum("ij,ij->j", v, v)
+        return mu, np.maximum(var, 0.0)
+
+    def log_marginal_likelihood(self) -> float:
+        return _log_marginal_likelihood(self._chol, self._resid)
+
+    def add_data(self, x: np.ndarray, y: np.ndarray) -> GPBelief:
+        """Condition on more data (hyperparameters and scaling unchanged); returns self.
+
+        Extends the Cholesky factor by a block (O(n^2 m)) rather than refactorising:
+        [[L, 0], [B^T, C]] with B = L \\ K(X, Xn), C = chol(K(Xn, Xn) + s I - B^T B).
+        """
+        x = np.atleast_2d(np.asarray(x, float))
+        y = np.asarray(y, float).ravel()
+        if x.shape[0] != y.size or x.shape[1] != self.x.shape[1]:
+            raise NumericalError(f"new GP data have shapes {x.shape} and {y.size}: need (m, 8), m")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise NumericalError("new GP data contain NaN or infinite values")
+        if x.shape[0] == 0:
+            return self
+        zn = self.scaled(x)
+        b = sla.solve_triangular(
+            self._chol, self.kernel(self._z, zn), lower=True, check_finite=False
+        )
+        schur = self.kernel(zn) - b.T @ b
+        self.x = np.vstack([self.x, x])
+        self.y = np.concatenate([self.y, y])
+        try:
+            c = sla.cholesky(schur + self.observation_variance * np.eye(x.shape[0]), lower=True)
+        except np.linalg.LinAlgError:
+            self._factorize()  # fall back to a full factorisation with jitter escalation
+            return self
+        n, m = self._chol.shape[0], x.shape[0]
+        chol = np.zeros((n + m, n + m))
+        chol[:n, :n] = self._chol
+        chol[n:, :n] = b.T
+        chol[n:, n:] = c
+        self._chol = chol
+        self._z = np.vstack([self._z, zn])
+        self._resid = np.concatenate([self._resid, y - self.mean(x)])
+        self._alpha = sla.cho_solve((self._chol, True), self._resid, check_finite=False)
+        return self
+
+    # ------------------------------------------------------------------ storage
+
+    def to_npz(self, path: str | Path) -> None:
+        """Write training data, hyperparameters and scaling as a plain NPZ, atomically."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(
+                    f,
+                    format=np.int64(NPZ_FORMAT),
+                    x=self.x,
+                    y=self.y,
+                    length_scales=self.kernel.length_scales,
+                    signal_variance=np.float64(self.kernel.signal_variance),
+                    noise_variance=np.float64(self.noise_variance),
+                    scale_lower=self.scaling.lower,
+                    scale_upper=self.scaling.upper,
+                    mean_theta=np.asarray(self.mean.theta, float),
+                    mean_chord_ft=np.float64(self.mean.mean_chord_ft),
+                    jitter=np.asarray(self.jitter, float),
+                )
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def from_npz(cls, path: str | Path) -> GPBelief:
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as d:
+                data = {k: d[k] for k in d.files}
+        except (OSError, ValueError) as e:
+            raise BeliefFileError(f"{path}: cannot read GP belief ({e})") from None
+        need = [
+            "format",
+            "x",
+            "y",
+            "length_scales",
+            "signal_variance",
+            "noise_variance",
+            "scale_lower",
+            "scale_upper",
+            "mean_theta",
+            "mean_chord_ft",
+            "jitter",
+        ]
+        missing = [k for k in need if k not in data]
+        if missing:
+            raise BeliefFileError(f"{path}: not a ftplan GP belief (missing {', '.join(missing)})")
+        if int(data["format"]) != NPZ_FORMAT:
+            raise BeliefFileError(f"{path}: GP belief format {int(data['format'])} not supported")
+        try:
+            return cls(
+                data["x"],
+                data["y"],
+                kernel=Matern52ARD(data["length_scales"], float(data["signal_variance"])),
+                mean=MorelliMean(
+                    tuple(float(v) for v in data["mean_theta"]), float(data["mean_chord_ft"])
+                ),
+                noise_variance=float(data["noise_variance"]),
+                scaling=InputScaling(data["scale_lower"], data["scale_upper"]),
+                jitter=tuple(float(v) for v in data["jitter"]),
+            )
+        except ValueError as e:
+            raise BeliefFileError(f"{path}: corrupt GP belief ({e})") from None
+
+
+def morelli_mean_from_settings(settings: Settings) -> MorelliMean:
+    return MorelliMean(settings.mean_coefficients.vector(), settings.aircraft.mean_chord_ft)
+
+
+def _log_marginal_likelihood(chol: np.ndarray, resid: np.ndarray) -> float:
+    # R&W Alg. 2.1 step 8: -1/2 r^T alpha - sum log L_ii - n/2 log 2 pi.
+    alpha = sla.cho_solve((chol, True), resid, check_finite=False)
+    n = resid.size
+    return float(-0.5 * resid @ alpha - np.log(np.diag(chol)).sum() - 0.5 * n * np.log(2.0 * np.pi))

@@ -1,0 +1,52 @@
+"""Matern nu = 5/2 covariance with ARD length scales (paper Sec. IV-C; R&W eq. 4.17).
+
+k(x, x') = s2 (1 + sqrt5 r + 5/3 r^2) exp(-sqrt5 r), r = ||(x - x') / l||. Inputs are the
+already-scaled [0, 1] states (see scaling.InputScaling).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_SQRT5 = float(np.sqrt(5.0))
+
+
+@dataclass(frozen=True)
+class Matern52ARD:
+    length_scales: np.ndarray  # (d,), in scaled input units
+    signal_variance: float = 1.0
+
+    def __post_init__(self) -> None:
+        ls = np.asarray(self.length_scales, float).ravel()
+        if ls.size == 0 or np.any(~np.isfinite(ls)) or np.any(ls <= 0):
+            raise ValueError("length scales must be positive and finite")
+        object.__setattr__(self, "length_scales", ls)
+        if not (np.isfinite(self.signal_variance) and self.signal_variance > 0):
+            raise ValueError("signal variance must be positive and finite")
+
+    def _sq_dist(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        # ||a||^2 + ||b||^2 - 2 a.b on length-scaled inputs: one gemm instead of an (n, m, d) cube.
+        a = a / self.length_scales
+        b = b / self.length_scales
+        d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * (a @ b.T)
+        return np.maximum(d2, 0.0, out=d2)
+
+    @staticmethod
+    def _matern(d2: np.ndarray, s2: float) -> np.ndarray:
+        r5 = np.sqrt(5.0 * d2)
+        return s2 * (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5)
+
+    def __call__(self, a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
+        """Cross-covariance matrix K(a, b), (len(a), len(b)); K(a, a) if b is None."""
+        a = np.atleast_2d(np.asarray(a, float))
+        bb = a if b is None else np.atleast_2d(np.asarray(b, float))
+        k = self._matern(self._sq_dist(a, bb), self.signal_variance)
+        if b is None:
+            np.fill_diagonal(k, self.signal_variance)  # exact r = 0 on the diagonal
+        return k
+
+    def diag(self, a: np.ndarray) -> np.ndarray:
+        """k(x, x) for each row: the signal variance (stationary kernel)."""
+        return np.full(np.atleast_2d(a).shape[0], self.signal_variance)
