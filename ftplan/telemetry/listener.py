@@ -1,0 +1,296 @@
+"""UDP listener: X-Plane DATA (or RREF) datagrams in, timestamped frames out.
+
+One background thread reads the socket with a timeout, so a silent simulator never hangs
+it; bad datagrams are dropped and counted by reason; socket errors are logged and survived.
+Frames go to subscribed callbacks (called on the listener thread) and to a bounded queue.
+
+``time_s`` is the receive time on a monotonic clock, relative to ``start()``. With
+``clock="sender"`` it follows the sender's ``sim_time_s`` instead (a stand-in running faster
+than real time keeps its true time steps), re-anchored if the sender's clock jumps back.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import logging
+import math
+import queue
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterable
+
+from ftplan.errors import FtplanError
+from ftplan.telemetry.channels import Frame, empty_frame
+from ftplan.telemetry.link import LinkMonitor, LinkState
+from ftplan.telemetry.xplane import (
+    DATA_HEADER,
+    RREF_HEADER,
+    PacketError,
+    XPlaneConfig,
+    decode_frame,
+    decode_rref,
+    default_config,
+    frame_from_rref,
+    rref_requests,
+)
+
+log = logging.getLogger("ftplan.telemetry")
+
+DEFAULT_PORT = 49003
+FrameCallback = Callable[[Frame], None]
+
+
+class ListenerError(FtplanError):
+    """The listener cannot start (port in use, bad address, unknown allow-list host)."""
+
+
+class Listener:
+    """Receive X-Plane telemetry on host:port; see the module docstring.
+
+    allow_from: sender IPs (or host names, resolved at start) accepted; others are dropped as
+    "not_allowed". rref_to: (host, port) of X-Plane to subscribe to the config's datarefs on
+    start (and unsubscribe on stop); without it the listener waits for DATA output.
+    """
+
+    def __init__(
+        self,
+        host: str = "0.0.0.0",
+        port: int = DEFAULT_PORT,
+        cfg: XPlaneConfig | None = None,
+        allow_from: Iterable[str] | None = None,
+        *,
+        stale_after_s: float = 1.0,
+        lost_after_s: float = 5.0,
+        rate_window_s: float = 2.0,
+        queue_size: int = 100_000,
+        clock: str = "receive",
+        rref_to: tuple[str, int] | None = None,
+        poll_s: float = 0.2,
+        receive_buffer_bytes: int = 4 * 1024 * 1024,
+    ) -> None:
+        if clock not in ("receive", "sender"):
+            raise ValueError("clock must be 'receive' or 'sender'")
+        self.host = host
+        self.cfg = cfg or default_config()
+        self.allow_from = None if allow_from is None else tuple(allow_from)
+        self.clock = clock
+        self.rref_to = rref_to
+        self.poll_s = poll_s
+        self.receive_buffer_bytes = receive_buffer_bytes
+        self._requested_port = port
+        self._monitor = LinkMonitor(stale_after_s, lost_after_s, rate_window_s, port)
+        self._queue: queue.Queue[Frame] = queue.Queue(maxsize=queue_size)
+        self._callbacks: tuple[FrameCallback, ...] = ()
+        self._cb_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._sock: socket.socket | None = None
+        self._allowed: frozenset[str] | None = None
+        self._t0 = 0.0
+        self._sender_offset: float | None = None
+        self._last_sender_t = -math.inf
+        self._rref_latest: Frame = {}
+        self.queue_overflows = 0  # oldest frames discarded because nobody drained the queue
+        self.callback_errors = 0
+        self.started_wall: float | None = None  # time.time() at start: time_s 0 on the wall
+
+    # ---------------------------------------------------------------- lifecycle
+
+    @property
+    def port(self) -> int:
+        """The bound port (the ephemeral one when constructed with port 0)."""
+        return self._monitor.port
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self) -> Listener:
+        if self.running:
+            return self
+        self._allowed = self._resolve_allow_list()
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        with contextlib.suppress(OSError):  # a smaller kernel limit only means less headroom
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.receive_buffer_bytes)
+        try:
+            sock.bind((self.host, self._requested_port))
+        except OSError as e:
+            sock.close()
+            where = f"UDP port {self._requested_port} on {self.host}"
+            if e.errno == errno.EADDRINUSE:
+                raise ListenerError(
+                    f"{where} is already in use (another ftplan or X-Plane client?): "
+                    "stop it or choose another port with --port"
+                ) from None
+            raise ListenerError(f"cannot listen on {where}: {e.strerror or e}") from None
+        sock.settimeout(self.poll_s)
+        self._sock = sock
+        self._monitor.port = sock.getsockname()[1]
+        self._stop.clear()
+        self._t0 = time.monotonic()
+        self.started_wall = time.time()
+        self._sender_offset = None
+        self._last_sender_t = -math.inf
+        self._monitor.started(self._t0)
+        self._thread = threading.Thread(target=self._run, name="ftplan-listener", daemon=True)
+        self._thread.start()
+        if self.rref_to is not None:
+            self._send_rref(subscribe=True)
+        return self
+
+    def stop(self) -> None:
+        if self._thread is None:
+            return
+        if self.rref_to is not None:
+            self._send_rref(subscribe=False)
+        self._stop.set()
+        self._thread.join(timeout=max(2.0, 5 * self.poll_s))
+        self._thread = None
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+        self._monitor.stopped()
+
+    def __enter__(self) -> Listener:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ---------------------------------------------------------------- consumers
+
+    def subscribe(self, callback: FrameCallback) -> Callable[[], None]:
+        """Call `callback(frame)` on the listener thread for every frame; returns unsubscribe."""
+        with self._cb_lock:
+            self._callbacks = (*self._callbacks, callback)
+
+        def unsubscribe() -> None:
+            with self._cb_lock:
+                self._callbacks = tuple(c for c in self._callbacks if c is not callback)
+
+        return unsubscribe
+
+    def frames(self) -> queue.Queue[Frame]:
+        """The thread-safe queue of frames (bounded; the oldest go first when nobody drains)."""
+        return self._queue
+
+    def get(self, timeout: float | None = None) -> Frame | None:
+        """The next frame, or None after `timeout` seconds of silence."""
+        try:
+            return self._queue.get(timeout=timeout)
+        except queue.Empty:
+            return None
+
+    def drain(self) -> list[Frame]:
+        """Every frame queued so far, oldest first."""
+        out: list[Frame] = []
+        while True:
+            try:
+                out.append(self._queue.get_nowait())
+            except queue.Empty:
+                return out
+
+    def link(self) -> LinkState:
+        return self._monitor.state(time.monotonic())
+
+    # ---------------------------------------------------------------- thread
+
+    def _resolve_allow_list(self) -> frozenset[str] | None:
+        if self.allow_from is None:
+            return None
+        ips = set()
+        for host in self.allow_from:
+            try:
+                ips.add(socket.gethostbyname(host))
+            except OSError:
+                raise ListenerError(f"allow-from host {host!r} does not resolve") from None
+        return frozenset(ips)
+
+    def _run(self) -> None:
+        sock = self._sock
+        assert sock is not None
+        bufsize = self.cfg.max_datagram_bytes + 1  # one more byte reveals an oversized datagram
+        while not self._stop.is_set():
+            try:
+                data, addr = sock.recvfrom(bufsize)
+            except TimeoutError:
+                continue  # silence: keep waiting, link() reports stale/lost
+            except OSError as e:
+                if self._stop.is_set():
+                    break
+                # e.g. ECONNREFUSED after an RREF request to a closed port, ENOBUFS: survive.
+                msg = f"socket error: {e.strerror or e}"
+                log.warning(msg)
+                self._monitor.socket_error(msg)
+                self._stop.wait(0.05)  # no busy loop if the error repeats
+                continue
+            self._handle(data, addr, time.monotonic())
+
+    def _handle(self, data: bytes, addr: tuple[str, int], now: float) -> None:
+        self._monitor.datagram()
+        if self._allowed is not None and addr[0] not in self._allowed:
+            self._monitor.drop("not_allowed")
+            return
+        try:
+            if len(data) > self.cfg.max_datagram_bytes:
+                raise PacketError("oversized")
+            if data[:4] == RREF_HEADER:
+                decoded, ignored = frame_from_rref(decode_rref(data), self.cfg)
+                # RREF sends each dataref on its own schedule: carry the latest values forward.
+                self._rref_latest.update(decoded)
+                decoded = dict(self._rref_latest)
+            elif data[:4] == DATA_HEADER or len(data) < 4:
+                decoded, ignored = decode_frame(data, self.cfg)
+            else:
+                raise PacketError("bad_header")
+        except PacketError as e:
+            self._monitor.drop(e.reason)
+            return
+        frame = empty_frame()
+        frame.update(decoded)
+        frame["time_s"] = self._timestamp(now, frame["sim_time_s"])
+        self._monitor.frame(frame, now, ignored)
+        self._publish(frame)
+
+    def _timestamp(self, now: float, sender_t: float) -> float:
+        t = now - self._t0
+        if self.clock != "sender" or not math.isfinite(sender_t):
+            return t
+        if self._sender_offset is None or sender_t < self._last_sender_t:
+            self._sender_offset = t - sender_t  # first frame, or the sender restarted
+        self._last_sender_t = sender_t
+        return sender_t + self._sender_offset
+
+    def _publish(self, frame: Frame) -> None:
+        for cb in self._callbacks:
+            try:
+                cb(frame)
+            except Exception:  # a consumer's bug must not stop the telemetry
+                self.callback_errors += 1
+                log.exception("telemetry callback failed")
+        while True:
+            try:
+                self._queue.put_nowait(frame)
+                return
+            except queue.Full:
+                try:
+                    self._queue.get_nowait()
+                    self.queue_overflows += 1
+                except queue.Empty:
+                    pass
+
+    def _send_rref(self, subscribe: bool) -> None:
+        assert self.rref_to is not None
+        sock = self._sock
+        if sock is None:
+            return
+        for req in rref_requests(self.cfg, None if subscribe else 0):
+            try:
+                sock.sendto(req, self.rref_to)
+            except OSError as e:
+                msg = f"cannot send RREF request to {self.rref_to[0]}:{self.rref_to[1]}: {e}"
+                log.warning(msg)
+                self._monitor.socket_error(msg)
+                return
