@@ -14,6 +14,9 @@ from ftplan.telemetry.link import LOST, RECEIVING, STALE, STOPPED, WAITING, Link
 from ftplan.telemetry.listener import Listener, ListenerError
 from ftplan.telemetry.xplane import default_config, encode_frame, encode_rref_response
 
+# Sockets and subprocesses: fail fast instead of hanging CI.
+pytestmark = pytest.mark.timeout(60)
+
 LOOP = "127.0.0.1"
 
 

@@ -1,0 +1,263 @@
+"""Durable telemetry recording: one CSV per maneuver, append-only, flushed at least once a second.
+
+File format (engineering units, the debrief's flat table, facts.md §5): a header row of
+``name [unit]`` columns in channel order plus ``maneuver_id``, then one row per frame.
+NaN is written as an empty cell. Rows are flushed and fsynced at least once a second and on
+close, so a process killed mid-maneuver leaves every row up to the last flush readable; a
+torn last line is dropped on reading.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ftplan.errors import FtplanError
+from ftplan.telemetry.channels import CHANNELS, Channel
+
+MANEUVER_COLUMN = "maneuver_id"
+
+
+class RecordingError(FtplanError):
+    """A telemetry CSV cannot be written or read (exists, corrupt, unreadable)."""
+
+
+def _header_cell(c: Channel) -> str:
+    return f"{c.name} [{c.unit}]"
+
+
+def _cell(v: float | None) -> str:
+    if v is None or not math.isfinite(v):
+        return ""
+    return repr(float(v))  # shortest round-trip text of the double
+
+
+class Recorder:
+    """Append frames of one maneuver to `csv_path`.
+
+    Refuses an existing non-empty file unless force=True; then the old file is moved aside
+    to ``<name>.<n>.bak`` (never destroyed). ``flush_every_s`` bounds what a crash can lose.
+    """
+
+    def __init__(
+        self,
+        csv_path: str | Path,
+        maneuver_id: str,
+        channels: Sequence[Channel] = CHANNELS,
+        *,
+        force: bool = False,
+        flush_every_s: float = 0.5,
+        fsync: bool = True,
+    ) -> None:
+        if "," in maneuver_id or "\n" in maneuver_id or "\r" in maneuver_id:
+            raise RecordingError(f"maneuver id {maneuver_id!r} may not contain commas or newlines")
+        self.path = Path(csv_path)
+        self.maneuver_id = maneuver_id
+        self.channels = tuple(channels)
+        self.flush_every_s = min(flush_every_s, 1.0)  # the contract: at least once a second
+        self.fsync = fsync
+        self.moved_aside: Path | None = None
+        self.rows = 0  # rows written
+        self.rows_flushed = 0  # rows handed to the OS and fsynced: what a crash cannot lose
+        if self.path.exists() and self.path.stat().st_size > 0:
+            if not force:
+                raise RecordingError(
+                    f"{self.path}: telemetry already recorded here; refusing to overwrite "
+                    "(use force to keep it as a .bak and start again)"
+                )
+            self.moved_aside = _move_aside(self.path)
+        elif self.path.exists():
+            self.path.unlink()  # an empty file holds nothing to protect
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            # "x": exclusive create, so a concurrent recorder cannot interleave into this file.
+            self._f = open(self.path, "x", encoding="ascii", newline="")  # noqa: SIM115 (held)
+        except OSError as e:
+            raise RecordingError(f"{self.path}: cannot create: {e.strerror or e}") from None
+        header = [_header_cell(c) for c in self.channels] + [MANEUVER_COLUMN]
+        self._f.write(",".join(header) + "\n")
+        self._sync()
+        self._last_flush = time.monotonic()
+        self._suffix = "," + maneuver_id + "\n"
+
+    def write(self, frame: Mapping[str, float]) -> None:
+        """Append one frame (missing channels are empty cells); flushes when due."""
+        if self._f.closed:
+            raise RecordingError(f"{self.path}: recorder is closed")
+        self._f.write(",".join(_cell(frame.get(c.name)) for c in self.channels) + self._suffix)
+        self.rows += 1
+        if time.monotonic() - self._last_flush >= self.flush_every_s:
+            self._sync()
+
+    def flush(self) -> None:
+        if not self._f.closed:
+            self._sync()
+
+    def _sync(self) -> None:
+        self._f.flush()
+        if self.fsync:
+            os.fsync(self._f.fileno())
+        self.rows_flushed = self.rows
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if not self._f.closed:
+            self._sync()
+            self._f.close()
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _move_aside(path: Path) -> Path:
+    n = 1
+    while True:
+        dest = path.with_name(f"{path.name}.{n}.bak")
+        if not dest.exists():
+            os.replace(path, dest)
+            return dest
+        n += 1
+
+
+# --------------------------------------------------------------------------- reading
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """A recorded maneuver: float columns keyed by channel name, the maneuver id, provenance."""
+
+    columns: dict[str, np.ndarray]
+    maneuver_id: str
+    units: dict[str, str]
+    path: str = ""
+    dropped_partial_line: bool = False
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.columns
+
+    def __len__(self) -> int:
+        return len(self.columns["time_s"]) if "time_s" in self.columns else 0
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        return tuple(self.columns)
+
+
+def _parse_header(line: str, path: Path) -> tuple[list[str], dict[str, str]]:
+    cells = line.rstrip("\r\n").split(",")
+    if not cells or cells[-1] != MANEUVER_COLUMN:
+        raise RecordingError(f"{path}: line 1: bad header (last column must be {MANEUVER_COLUMN})")
+    names, units = [], {}
+    for cell in cells[:-1]:
+        name, sep, rest = cell.partition(" [")
+        if not sep or not rest.endswith("]") or not name:
+            raise RecordingError(f"{path}: line 1: bad header cell {cell!r}")
+        if name in units:
+            raise RecordingError(f"{path}: line 1: column {name!r} appears twice")
+        names.append(name)
+        units[name] = rest[:-1]
+    if "time_s" not in units:
+        raise RecordingError(f"{path}: line 1: bad header (no time_s column)")
+    return names, units
+
+
+def read_telemetry(csv_path: str | Path) -> Telemetry:
+    """Load a recorder CSV. A torn last line (killed mid-write) is dropped; anything else
+    malformed raises RecordingError naming the file and line."""
+    path = Path(csv_path)
+    try:
+        text = path.read_text(encoding="ascii")
+    except OSError as e:
+        raise RecordingError(f"{path}: cannot read: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise RecordingError(f"{path}: not a telemetry CSV (non-ASCII bytes)") from None
+    lines = text.split("\n")
+    # Every complete row ends in "\n"; whatever follows the last newline is a torn write.
+    partial = lines.pop() != ""
+    if not lines:
+        raise RecordingError(f"{path}: empty file (no header)")
+    names, units = _parse_header(lines[0], path)
+    ncol = len(names) + 1
+    rows: list[list[float]] = []
+    maneuver_id = ""
+    for lineno, line in enumerate(lines[1:], start=2):
+        cells = line.rstrip("\r").split(",")
+        if len(cells) != ncol:
+            raise RecordingError(f"{path}: line {lineno}: {len(cells)} cells, expected {ncol}")
+        mid = cells[-1]
+        if maneuver_id and mid != maneuver_id:
+            raise RecordingError(f"{path}: line {lineno}: maneuver id {mid!r} != {maneuver_id!r}")
+        maneuver_id = mid
+        try:
+            rows.append([float(c) if c else math.nan for c in cells[:-1]])
+        except ValueError:
+            raise RecordingError(f"{path}: line {lineno}: non-numeric cell") from None
+    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    columns = {name: data[:, j].copy() for j, name in enumerate(names)}
+    return Telemetry(columns, maneuver_id, units, str(path), partial)
+
+
+# --------------------------------------------------------------------------- gaps
+
+
+def find_gaps(
+    time_s: Sequence[float] | np.ndarray, rate_hz: float = 5.0
+) -> list[tuple[float, float]]:
+    """(t_start, t_end) of every interval longer than 1.5 sample periods (a missed sample)."""
+    t = np.asarray(time_s, dtype=float)
+    t = t[np.isfinite(t)]
+    if t.size < 2:
+        return []
+    dt = np.diff(t)
+    idx = np.nonzero(dt > 1.5 / rate_hz)[0]
+    return [(float(t[i]), float(t[i + 1])) for i in idx]
+
+
+@dataclass(frozen=True)
+class GapSummary:
+    """What the debrief says about the stream's continuity."""
+
+    samples: int
+    duration_s: float
+    expected_samples: int
+    gaps: tuple[tuple[float, float], ...]
+    missing_samples: int
+    longest_gap_s: float
+
+    def line(self) -> str:
+        if not self.gaps:
+            return f"{self.samples} samples over {self.duration_s:.1f} s, no gaps"
+        return (
+            f"{self.samples} samples over {self.duration_s:.1f} s, {len(self.gaps)} gap(s), "
+            f"~{self.missing_samples} samples missing, longest {self.longest_gap_s:.2f} s"
+        )
+
+
+def gap_summary(time_s: Sequence[float] | np.ndarray, rate_hz: float = 5.0) -> GapSummary:
+    t = np.asarray(time_s, dtype=float)
+    t = t[np.isfinite(t)]
+    gaps = find_gaps(t, rate_hz)
+    duration = float(t[-1] - t[0]) if t.size >= 2 else 0.0
+    period = 1.0 / rate_hz
+    # A gap of length L held round(L/period) - 1 missed samples.
+    missing = sum(max(0, round((b - a) / period) - 1) for a, b in gaps)
+    return GapSummary(
+        samples=int(t.size),
+        duration_s=duration,
+        expected_samples=int(round(duration / period)) + 1 if t.size else 0,
+        gaps=tuple(gaps),
+        missing_samples=int(missing),
+        longest_gap_s=max((b - a for a, b in gaps), default=0.0),
+    )
