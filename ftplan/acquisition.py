@@ -1,0 +1,166 @@
+"""wIVR acquisition: evaluation grid, weights and exact variance reductions (paper Sec. III, IV-D).
+
+For candidate a with trajectory Z_a, the reduction of the latent posterior variance at grid point
+g from hypothetically conditioning on noisy observations at Z_a is (R&W eq. 2.24, applied to the
+current posterior as the prior):
+
+    dvar_a(g) = s_a(g)^T (S_a + sigma_n^2 I)^-1 s_a(g),
+    S_a = K(Z,Z) - K(Z,X) Ky^-1 K(X,Z),   s_a(g) = K(Z,g) - K(Z,X) Ky^-1 K(X,g).
+
+Batched: with L = chol(Ky), W = L^-1 K(X,G) and V = L^-1 K(X,U) for the union U of all
+candidates' distinct states, S_a = K(Z_a,Z_a) - V_a^T V_a and s_a = K(G,Z_a) - W^T V_a, all BLAS.
+Repeated states are merged exactly: k noisy copies of one state condition the GP like one
+observation with noise sigma_n^2 / k. Different candidates share states (same Mach and pull
+rate -> same steady and pull-up samples), so U is much smaller than the sum of trajectory lengths.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg as sla
+
+from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
+from ftplan.errors import ConfigError, NumericalError
+
+if TYPE_CHECKING:
+    from ftplan.aero import AeroModels
+    from ftplan.belief.gp import GPBelief
+    from ftplan.config import Settings
+
+# States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
+_MERGE_RESOLUTION = 1e-10
+
+
+def evaluation_grid(settings: Settings, models: AeroModels) -> np.ndarray:
+    """The (6 x 13 x 5 = 390, 8) grid of Sec. IV-D: Mach-major, then alpha, then Q.
+
+    Per Mach slice: rho and qbar from the ISA at the reference altitude, de = trim(qbar),
+    P = R = 0; alpha and Q from the configured spans (deg, deg/s) converted to rad, rad/s.
+    """
+    eg = settings.evaluation_grid
+    h = settings.flight.reference_altitude_ft
+    rho = float(density_slugft3(h))
+    rows = []
+    for mach in eg.mach.values():
+        qbar = float(dynamic_pressure_psf(mach, h))
+        de = float(models.trim.de_rad(qbar))
+        for alpha in eg.alpha_deg.values():
+            for q in eg.q_deg_s.values():
+                rows.append((mach, rho, qbar, 0.0, q * DEG, 0.0, alpha * DEG, de))
+    return np.array(rows, dtype=float)
+
+
+def grid_size(settings: Settings) -> int:
+    eg = settings.evaluation_grid
+    return len(eg.mach.values()) * len(eg.alpha_deg.values()) * len(eg.q_deg_s.values())
+
+
+def grid_weights(settings: Settings) -> np.ndarray:
+    """w_i of wIVR, summing to 1: uniform, or the configured list (normalised to sum 1)."""
+    n = grid_size(settings)
+    w = settings.evaluation_grid.weights
+    if isinstance(w, str):
+        return np.full(n, 1.0 / n)
+    arr = np.asarray(w, float)
+    where = f"{settings.source or 'settings'}: evaluation_grid.weights"
+    if arr.size != n:
+        raise ConfigError(f"{where}: need {n} weights (one per grid point), got {arr.size}")
+    if np.any(~np.isfinite(arr)) or np.any(arr < 0) or arr.sum() <= 0:
+        raise ConfigError(f"{where}: weights must be finite, non-negative and not all zero")
+    return arr / arr.sum()
+
+
+def j_acq(dvar: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """J_acq(a) = sum_i w_i dvar_{a,i} for each candidate row of dvar (A, N_eval)."""
+    return np.asarray(dvar, float) @ np.asarray(weights, float)
+
+
+def uncertainty(belief: GPBelief, grid: np.ndarray, weights: np.ndarray) -> float:
+    """U = sum_i w_i sigma^2(e_i), the weighted posterior variance over the grid (facts.md 1)."""
+    return float(np.asarray(weights, float) @ belief.predict(grid)[1])
+
+
+def variance_reductions(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> np.ndarray:
+    """Exact dvar (A, N_eval): posterior-variance reduction at each grid point per candidate."""
+    return wivr(belief, trajectories, grid)[0]
+
+
+def wivr(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass."""
+    kern = belief.kernel
+    chol = belief.cholesky
+    zt = belief.train_scaled
+    zg = belief.scaled(grid)
+    n_eval = zg.shape[0]
+
+    # W = L^-1 K(X, G): the grid's share, reused for every candidate (R&W Alg. 2.1 step 5).
+    w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
+    if not trajectories:
+        return np.zeros((0, n_eval)), var_g
+
+    # Union of distinct states over all candidates (exact merge of repeats, see module doc).
+    scaled = [belief.scaled(np.atleast_2d(t)) for t in trajectories]
+    sizes = [s.shape[0] for s in scaled]
+    if min(sizes) == 0:
+        raise NumericalError("a candidate trajectory has no states")
+    allz = np.vstack(scaled)
+    keys = np.round(allz / _MERGE_RESOLUTION)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    zu = allz[first]
+
+    # V = L^-1 K(X, U): the one O(n^2 |U|) step, a single triangular solve on BLAS.
+    v = sla.solve_triangular(chol, kern(zt, zu), lower=True, check_finite=False, overwrite_b=True)
+    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
+    # are states, so a candidate's block is a contiguous row gather.
+    ct = kern(zu, zg)
+    ct -= v.T @ w
+    groups = []
+    start = 0
+    for m in sizes:
+        groups.append(np.unique(inverse[start : start + m], return_counts=True))
+        start += m
+    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
+    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
+    # else per candidate.
+    u = zu.shape[0]
+    s_all = None
+    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
+        s_all = kern(zu)
+        s_all -= v.T @ v
+
+    noise = belief.noise_variance
+    dvar = np.empty((len(trajectories), n_eval))
+    for a, (idx, counts) in enumerate(groups):
+        if s_all is not None:
+            s = s_all[np.ix_(idx, idx)]
+        else:
+            va = v[:, idx]
+            s = kern(zu[idx]) - va.T @ va
+        s[np.diag_indices_from(s)] += noise / counts
+        lc = _cholesky(s, belief.jitter)
+        t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
+        dvar[a] = np.einsum("ij,ij->j", t, t)
+    np.clip(dvar, 0.0, var_g, out=dvar)
+    return dvar, var_g
+
+
+def _cholesky(s: np.ndarray, jitter: tuple[float, ...]) -> np.ndarray:
+    for j in jitter:
+        try:
+            return sla.cholesky(
+                s + j * np.eye(s.shape[0]) if j else s, lower=True, check_finite=False
+            )
+        except np.linalg.LinAlgError:
+            continue
+    raise NumericalError(
+        "hypothetical-conditioning covariance is not positive definite even with jitter: "
+        "add a larger value to gp.jitter"
+    )
