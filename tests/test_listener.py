@@ -276,3 +276,14 @@ def test_standin_packets_round_trip_through_the_listener(sender) -> None:
     for k, v in frame.items():
         assert got[k] == pytest.approx(v, rel=1e-6)
     assert math.isnan(got["nz_g"])
+
+
+def test_listen_benchmark_smoke(capsys) -> None:
+    import json
+
+    from ftplan.bench import listen
+
+    assert listen.main(["--json", "--rates", "500,1000", "--seconds", "0.2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["lost"] == 0 and out["packets_per_s"] > 400
+    assert [s["sent"] for s in out["steps"]] == [100, 200]
