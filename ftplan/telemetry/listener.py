@@ -64,7 +64,7 @@ class Listener:
         stale_after_s: float = 1.0,
         lost_after_s: float = 5.0,
         rate_window_s: float = 2.0,
-        queue_size: int = 100_000,
+        queue_size: int = 10_000,
         clock: str = "receive",
         rref_to: tuple[str, int] | None = None,
         poll_s: float = 0.2,
