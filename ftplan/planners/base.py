@@ -1,0 +1,252 @@
+"""The planner interface and the one-step reward every planner shares (paper Sec. III).
+
+R(s, a) = J_acq(s, a) / J~_acq - lambda_fuel J_fuel(s, a) - lambda_trans J_trans(s, a)
+  J_acq(s, a)   = sum_i w_i min(dvar_{a,i}, var_{s,i})             (in-tree variance state)
+  J~_acq        = median over candidates of J_acq at the root belief
+  J_fuel(s, a)  = (f_base(a) + f_trans(M_cur -> M_a)) / f_rem(s)
+  J_trans(s, a) = |M_a - M_cur| / (M_max - M_min)
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ftplan.acquisition import wivr
+from ftplan.atmosphere import KT_PER_FPS, speed_of_sound_fps
+from ftplan.maneuvers import Candidate, Maneuver
+
+if TYPE_CHECKING:
+    from ftplan.belief.gp import GPBelief
+    from ftplan.config import Settings
+
+ProgressFn = Callable[[int, int], None]
+"""progress(done, total): completed simulations out of the budget (the UI's progress bar)."""
+
+MIN_FUEL_LB = 1.0  # floor on f_rem in J_fuel, so an empty tank gives a large, finite penalty
+
+
+@dataclass(frozen=True)
+class PlanningState:
+    """Aircraft state the planner starts from.
+
+    step = number of planner maneuvers already flown this sortie (the fixed card's index).
+    """
+
+    mach: float
+    fuel_remaining_lb: float
+    step: int = 0
+
+
+@dataclass
+class PlanResult:
+    """The choice and why. `index` is into the candidates list (None if the choice is not one
+    of them, e.g. a fixed-card maneuver the action space prunes). `rationale` is JSON-able."""
+
+    index: int | None
+    maneuver: Maneuver
+    rationale: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"index": self.index, "maneuver": self.maneuver.to_dict(), **self.rationale}
+
+
+class SearchProblem:
+    """Everything a search needs, precomputed once at the root belief.
+
+    dvar (A, N) variance reductions, var_root (N,) current grid variances, weights (N,),
+    base_fuel (A,) lb, action_mach (A,), flow (A,) lb/s at each action's Mach.
+    """
+
+    def __init__(
+        self,
+        dvar: np.ndarray,
+        var_root: np.ndarray,
+        weights: np.ndarray,
+        base_fuel: np.ndarray,
+        action_mach: np.ndarray,
+        flow: np.ndarray,
+        settings: Settings,
+    ) -> None:
+        self.dvar = np.asarray(dvar, float)
+        self.var_root = np.asarray(var_root, float)
+        self.weights = np.asarray(weights, float)
+        self.base_fuel = np.asarray(base_fuel, float)
+        self.action_mach = np.asarray(action_mach, float)
+        self.flow = np.asarray(flow, float)
+        a = self.dvar.shape[0]
+        if a == 0:
+            raise ValueError("no candidate maneuvers to plan over")
+        for name in ("base_fuel", "action_mach", "flow"):
+            if getattr(self, name).shape != (a,):
+                raise ValueError(f"{name} must have one entry per candidate ({a})")
+        r = settings.reward
+        self.reward_settings = r
+        self._kt_per_mach = float(
+            speed_of_sound_fps(settings.flight.reference_altitude_ft) * KT_PER_FPS
+        )
+        self.jacq_root = self.j_acq(self.var_root)
+        med = float(np.median(self.jacq_root))
+        # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
+        self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
+
+    @classmethod
+    def from_belief(
+        cls,
+        belief: GPBelief,
+        grid: np.ndarray,
+        weights: np.ndarray,
+        candidates: Sequence[Candidate],
+        settings: Settings,
+    ) -> SearchProblem:
+        dvar, var = wivr(belief, [c.states for c in candidates], grid)
+        return cls(
+            dvar,
+            var,
+            weights,
+            np.array([c.base_fuel_lb for c in candidates]),
+            np.array([c.maneuver.mach for c in candidates]),
+            np.array([c.fuel_flow_pps for c in candidates]),
+            settings,
+        )
+
+    @property
+    def n_actions(self) -> int:
+        return self.dvar.shape[0]
+
+    def j_acq(self, var_state: np.ndarray) -> np.ndarray:
+        """In-tree J_acq(s, a) for all a: sum_i w_i min(dvar_{a,i}, var_{s,i}) (Sec. III)."""
+        return np.minimum(self.dvar, var_state) @ self.weights
+
+    def transition_fuel(self, mach_from: float) -> np.ndarray:
+        """f_trans (lb) from mach_from to every action's Mach; see maneuvers.transition_fuel_lb."""
+        r = self.reward_settings
+        du = (self.action_mach - mach_from) * self._kt_per_mach
+        k = np.where(du > 0, r.k_accel, r.k_decel)
+        return np.abs(du) * k * self.flow
+
+    def reward_terms(
+        self, var_state: np.ndarray, fuel_lb: float, mach: float
+    ) -> dict[str, np.ndarray]:
+        """Per-action reward and its terms at a (variance, fuel, Mach) state."""
+        r = self.reward_settings
+        acq = self.j_acq(var_state)
+        fuel_cost = self.base_fuel + self.transition_fuel(mach)
+        j_fuel = fuel_cost / max(fuel_lb, MIN_FUEL_LB)
+        j_trans = np.abs(self.action_mach - mach) / (r.mach_max - r.mach_min)
+        acq_norm = acq / self.jacq_median
+        total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
+        return {
+            "j_acq": acq,
+            "acq_norm": acq_norm,
+            "j_fuel": j_fuel,
+            "j_trans": j_trans,
+            "fuel_lb": fuel_cost,
+            "total": total,
+        }
+
+
+class Planner(ABC):
+    """plan(belief, grid, weights, state, candidates, progress) -> PlanResult."""
+
+    name: str = ""
+
+    def __init__(self, settings: Settings, seed: int | None = None) -> None:
+        self.settings = settings
+        self.seed = int(settings.mcts.seed if seed is None else seed)
+
+    def plan(
+        self,
+        belief: GPBelief,
+        grid: np.ndarray,
+        weights: np.ndarray,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        progress: ProgressFn | None = None,
+    ) -> PlanResult:
+        t0 = time.perf_counter()
+        problem = SearchProblem.from_belief(belief, grid, weights, candidates, self.settings)
+        t_acq = time.perf_counter() - t0
+        result = self.choose(problem, state, candidates, progress)
+        result.rationale["wall_time_s"] = time.perf_counter() - t0
+        result.rationale["acquisition_time_s"] = t_acq
+        return result
+
+    @abstractmethod
+    def choose(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        progress: ProgressFn | None = None,
+    ) -> PlanResult:
+        """Pick from precomputed root quantities (what tests drive directly)."""
+
+    def rationale(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        chosen: int | None,
+        visits: np.ndarray | None = None,
+        values: np.ndarray | None = None,
+        simulations: int = 0,
+    ) -> dict[str, Any]:
+        """JSON-able explanation: per-candidate J_acq, N, Q and root reward terms; best and
+        runner-up (by Q for MCTS, else by the policy's score); budget; seed."""
+        terms = self.root_terms(problem, state)
+        rows = []
+        for i, c in enumerate(candidates):
+            rows.append(
+                {
+                    "id": c.maneuver.id,
+                    "j_acq": float(terms["j_acq"][i]),
+                    "n": None if visits is None else int(visits[i]),
+                    "q": None if values is None or visits[i] == 0 else float(values[i]),
+                    "reward": float(terms["total"][i]),
+                    "acq_norm": float(terms["acq_norm"][i]),
+                    "fuel_term": float(self.settings.reward.lambda_fuel * terms["j_fuel"][i]),
+                    "trans_term": float(self.settings.reward.lambda_trans * terms["j_trans"][i]),
+                    "fuel_lb": float(terms["fuel_lb"][i]),
+                }
+            )
+        score = self.score(problem, state, visits, values)
+        order = [int(i) for i in np.argsort(-score, kind="stable")]
+        return {
+            "policy": self.name,
+            "seed": self.seed,
+            "simulations": int(simulations),
+            "jacq_median": float(problem.jacq_median),
+            "uncertainty": float(problem.weights @ problem.var_root),
+            "state": {
+                "mach": float(state.mach),
+                "fuel_remaining_lb": float(state.fuel_remaining_lb),
+                "step": int(state.step),
+            },
+            "best": None if chosen is None else rows[chosen]["id"],
+            "runner_up": next((rows[i]["id"] for i in order if i != chosen), None),
+            "candidates": rows,
+        }
+
+    def root_terms(self, problem: SearchProblem, state: PlanningState) -> dict[str, np.ndarray]:
+        return problem.reward_terms(problem.var_root, state.fuel_remaining_lb, state.mach)
+
+    def score(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        visits: np.ndarray | None,
+        values: np.ndarray | None,
+    ) -> np.ndarray:
+        """The policy's ranking of candidates (for the runner-up); default: root J_acq."""
+        return problem.jacq_root
+
+
+def report_progress(progress: ProgressFn | None, done: int, total: int) -> None:
+    if progress is not None:
+        progress(done, total)

@@ -1,0 +1,51 @@
+"""Fixed test card (paper Table I): settings.fixed_card[step], flown in order.
+
+The card ignores the belief, but the rationale still reports every candidate's J_acq so the
+debrief can compare. The card's a7 (M0.5, 4 g) is pruned from the action space, so the chosen
+maneuver need not be a candidate: then index is None, unless the caller appends a synthesized
+Candidate for it, in which case it is found and its J_acq reported like any other.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ftplan.errors import FtplanError
+from ftplan.maneuvers import Candidate
+from ftplan.planners.base import (
+    Planner,
+    PlanningState,
+    PlanResult,
+    ProgressFn,
+    SearchProblem,
+    report_progress,
+)
+
+
+class CardExhaustedError(FtplanError):
+    """The fixed test card has no maneuver left for this step."""
+
+
+class FixedPlanner(Planner):
+    name = "fixed"
+
+    def choose(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        progress: ProgressFn | None = None,
+    ) -> PlanResult:
+        card = self.settings.fixed_card
+        if not 0 <= state.step < len(card):
+            raise CardExhaustedError(
+                f"the fixed test card has {len(card)} maneuvers; step {state.step} is beyond it"
+            )
+        maneuver = card[state.step]
+        index = next((i for i, c in enumerate(candidates) if c.maneuver.id == maneuver.id), None)
+        rationale = self.rationale(problem, state, candidates, index)
+        rationale["card_step"] = state.step
+        rationale["card_maneuver"] = maneuver.id
+        rationale["best"] = maneuver.id
+        report_progress(progress, 1, 1)
+        return PlanResult(index, maneuver, rationale)

@@ -1,0 +1,50 @@
+"""Greedy-wIVR: the best one-step acquisition value (paper Sec. IV; facts.md section 1).
+
+objective "jacq" (default, the paper's baseline): argmax_a J_acq(a) at the current belief.
+objective "reward": argmax_a of the MCTS one-step reward (same penalties, depth 1), which
+isolates the effect of lookahead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ftplan.maneuvers import Candidate
+from ftplan.planners.base import (
+    Planner,
+    PlanningState,
+    PlanResult,
+    ProgressFn,
+    SearchProblem,
+    report_progress,
+)
+
+
+class GreedyPlanner(Planner):
+    name = "greedy"
+
+    def score(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        visits: np.ndarray | None = None,
+        values: np.ndarray | None = None,
+    ) -> np.ndarray:
+        if self.settings.greedy.objective == "reward":
+            return self.root_terms(problem, state)["total"]
+        return problem.jacq_root
+
+    def choose(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        progress: ProgressFn | None = None,
+    ) -> PlanResult:
+        choice = int(np.argmax(self.score(problem, state)))  # ties -> lowest index
+        rationale = self.rationale(problem, state, candidates, choice)
+        rationale["objective"] = self.settings.greedy.objective
+        report_progress(progress, 1, 1)
+        return PlanResult(choice, candidates[choice].maneuver, rationale)

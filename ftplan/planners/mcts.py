@@ -1,0 +1,137 @@
+"""MCTS-wIVR (paper Sec. III, IV-D).
+
+The GP posterior and hyperparameters stay fixed in the tree; a node's state is
+(per-grid-point variance var_s, remaining fuel, current Mach). Applying action a gives reward
+R(s, a) (planners.base) and the child state
+    var_s' = max(var_s - dvar_a, 0),  fuel' = fuel - f_base(a) - f_trans(M_cur -> M_a),  M' = M_a.
+Transitions are deterministic, so a child is identified by its action.
+
+Each simulation descends from the root to the depth horizon d, choosing at every node by UCB1,
+    a = argmax_a Q(s, a) + c sqrt(ln N(s) / N(s, a))   (untried actions first, seeded tie-break),
+collects the discounted return sum_t gamma^t R(s_t, a_t) + gamma^d * leaf_value, and backs it up
+as running means Q(s, a). After m = simulations_per_action * |A| simulations the root action with
+the highest Q is chosen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ftplan.maneuvers import Candidate
+from ftplan.planners.base import (
+    Planner,
+    PlanningState,
+    PlanResult,
+    ProgressFn,
+    SearchProblem,
+    report_progress,
+)
+
+PROGRESS_EVERY = 10  # simulations between progress callbacks
+
+
+@dataclass
+class _Node:
+    var: np.ndarray
+    fuel_lb: float
+    mach: float
+    reward: np.ndarray  # R(s, a) for every action, computed once per node
+    fuel_cost: np.ndarray  # f_base + f_trans for every action
+    visits: int = 0
+    n_a: np.ndarray = field(default=None)  # type: ignore[assignment]
+    q_a: np.ndarray = field(default=None)  # type: ignore[assignment]
+    children: dict[int, _Node] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        a = self.reward.size
+        self.n_a = np.zeros(a, dtype=np.int64)
+        self.q_a = np.zeros(a)
+
+
+@dataclass
+class SearchOutcome:
+    visits: np.ndarray  # N(root, a)
+    values: np.ndarray  # Q(root, a)
+    simulations: int
+    choice: int
+
+
+class MCTSPlanner(Planner):
+    name = "mcts"
+
+    def _node(self, problem: SearchProblem, var: np.ndarray, fuel: float, mach: float) -> _Node:
+        terms = problem.reward_terms(var, fuel, mach)
+        return _Node(var, fuel, mach, terms["total"], terms["fuel_lb"])
+
+    def search(
+        self, problem: SearchProblem, state: PlanningState, progress: ProgressFn | None = None
+    ) -> SearchOutcome:
+        m = self.settings.mcts
+        rng = np.random.default_rng(self.seed)
+        total = m.simulations_per_action * problem.n_actions
+        root = self._node(problem, problem.var_root, state.fuel_remaining_lb, state.mach)
+        for k in range(1, total + 1):
+            self._simulate(problem, root, 0, rng)
+            if k % PROGRESS_EVERY == 0 or k == total:
+                report_progress(progress, k, total)
+        visited = root.n_a > 0
+        q = np.where(visited, root.q_a, -np.inf)
+        choice = int(np.argmax(q))  # highest Q; ties -> lowest index
+        return SearchOutcome(root.n_a.copy(), root.q_a.copy(), total, choice)
+
+    def _select(self, node: _Node, rng: np.random.Generator) -> int:
+        untried = np.flatnonzero(node.n_a == 0)
+        if untried.size:
+            return int(rng.choice(untried))
+        ucb = node.q_a + self.settings.mcts.exploration * np.sqrt(np.log(node.visits) / node.n_a)
+        return int(np.argmax(ucb))
+
+    def _simulate(
+        self, problem: SearchProblem, node: _Node, depth: int, rng: np.random.Generator
+    ) -> float:
+        m = self.settings.mcts
+        if depth >= m.depth:
+            return m.leaf_value
+        a = self._select(node, rng)
+        ret = float(node.reward[a])
+        if depth + 1 < m.depth:
+            child = node.children.get(a)
+            if child is None:
+                var = np.maximum(node.var - problem.dvar[a], 0.0)
+                fuel = node.fuel_lb - float(node.fuel_cost[a])
+                child = self._node(problem, var, fuel, float(problem.action_mach[a]))
+                node.children[a] = child
+            ret += m.discount * self._simulate(problem, child, depth + 1, rng)
+        else:
+            ret += m.discount * m.leaf_value
+        node.visits += 1
+        node.n_a[a] += 1
+        node.q_a[a] += (ret - node.q_a[a]) / node.n_a[a]
+        return ret
+
+    def choose(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        candidates: Sequence[Candidate],
+        progress: ProgressFn | None = None,
+    ) -> PlanResult:
+        out = self.search(problem, state, progress)
+        rationale = self.rationale(
+            problem, state, candidates, out.choice, out.visits, out.values, out.simulations
+        )
+        return PlanResult(out.choice, candidates[out.choice].maneuver, rationale)
+
+    def score(
+        self,
+        problem: SearchProblem,
+        state: PlanningState,
+        visits: np.ndarray | None,
+        values: np.ndarray | None,
+    ) -> np.ndarray:
+        if visits is None or values is None:
+            return problem.jacq_root
+        return np.where(visits > 0, values, -np.inf)
