@@ -10,7 +10,6 @@ stand-in run in threads and hand results back with call_from_thread.
 from __future__ import annotations
 
 import contextlib
-import math
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -468,7 +467,7 @@ def _standin_for(sortie: Sortie) -> Any:
 def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int]) -> DebriefView:
     """The flying half of the debrief, straight from the just-saved telemetry (before update)."""
     from ftplan.debrief import flight_quality
-    from ftplan.telemetry.recorder import read_telemetry
+    from ftplan.telemetry.recorder import gap_summary, read_telemetry
 
     slot = sortie.slot_for(card.index)
     m = card.maneuver
@@ -478,11 +477,11 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int]) -> Debrie
         cols = {k: tel.columns[k] for k in ("time_s", "nz_g", "mach", "fuel_lb")}
         q = flight_quality(card.index, card.kind, m, sortie.settings.flight, cols, "", None)
     except FtplanError as e:
-        return DebriefView(title, m, 0, 0.0, None, None, None, None, 0, 0.0, drops, notes=(str(e),))
+        return DebriefView(title, m, 0, 0.0, None, None, None, None, 0, "", drops, notes=(str(e),))
     t = cols["time_s"]
     lag = q.align_lag_s or 0.0
     flown_t = [float(x - t[0] - lag) for x in t]  # on the card's clock, as the debrief aligned it
-    gap_s = _gap_seconds(t, sortie.settings.flight.sample_rate_hz)
+    gaps = gap_summary(t, sortie.settings.flight.sample_rate_hz)
     return DebriefView(
         title=title,
         maneuver=m,
@@ -492,19 +491,13 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int]) -> Debrie
         max_error_g=q.nz_max_error_g,
         mach_deviation=q.mach_max_dev,
         fuel_burned_lb=q.fuel_burned_lb,
-        gaps=q.gaps,
-        gap_s=gap_s,
+        gaps=len(gaps.gaps),
+        gap_line=gaps.line(),
         drops=drops,
         flown_t=flown_t,
         flown_nz=[float(x) for x in cols["nz_g"]],
         path=str(slot.telemetry_path),
     )
-
-
-def _gap_seconds(t: Any, rate_hz: float) -> float:
-    dt = [b - a for a, b in zip(t[:-1], t[1:], strict=True)]
-    period = 1.0 / rate_hz
-    return float(sum(d - period for d in dt if d > 1.5 * period and math.isfinite(d)))
 
 
 def run_cockpit(

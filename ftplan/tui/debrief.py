@@ -34,7 +34,7 @@ class DebriefView:
     mach_deviation: float | None  # max |M - card Mach| over the porpoise
     fuel_burned_lb: float | None
     gaps: int
-    gap_s: float
+    gap_line: str  # the recorder's gap summary, e.g. "75 samples over 14.8 s, no gaps"
     drops: dict[str, int] = field(default_factory=dict)
     flown_t: Sequence[float] = ()
     flown_nz: Sequence[float] = ()
@@ -55,8 +55,9 @@ def debrief_table(view: DebriefView) -> RenderableType:
     t.add_row("Nz max error", _num(view.max_error_g, ".3f", " g"))
     t.add_row("Mach dev max", _num(view.mach_deviation, ".3f"))
     t.add_row("fuel burned", _num(view.fuel_burned_lb, ",.1f", " lb"))
-    gaps = "none" if not view.gaps else f"{view.gaps} ({view.gap_s:.1f} s missing)"
-    t.add_row("gaps", gaps)
+    t.add_row("gaps", "none" if not view.gaps else str(view.gaps))
+    if view.gap_line:
+        t.add_row("data", view.gap_line)
     dropped = sum(view.drops.values())
     if dropped:
         reasons = ", ".join(f"{k} {v}" for k, v in sorted(view.drops.items()) if v)

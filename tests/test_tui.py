@@ -1,0 +1,462 @@
+"""The cockpit: panel rendering, the recording tap, and Pilot tests over real loopback UDP."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import re
+import shutil
+import socket
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rich.console import Console
+
+from ftplan.maneuvers import Maneuver, commanded_g, duration_s, load_factor_profile
+from ftplan.sortie import Phase, Sortie
+from ftplan.telemetry.channels import CHANNEL_NAMES
+from ftplan.telemetry.xplane import encode_frame
+from ftplan.tui.app import CockpitApp
+from ftplan.tui.card import CardPanel
+from ftplan.tui.debrief import DebriefScreen
+from ftplan.tui.help import ConfirmScreen, HelpScreen
+from ftplan.tui.planning import PlanningScreen
+from ftplan.tui.profile import FLOWN_MARK, LimitLine, render_profile
+from ftplan.tui.recording import RecordingTap, RecState
+from ftplan.tui.telemetry import LinkView, link_renderable
+
+SAMPLES = Path(__file__).parent / "samples"
+
+
+def plain(renderable, width: int = 100) -> str:
+    con = Console(width=width, record=True, color_system=None, file=open("/dev/null", "w"))
+    con.print(renderable)
+    return con.export_text()
+
+
+# --------------------------------------------------------------------------- profile plot
+
+
+def _axis_map(lines: list[str]) -> Callable[[float], float]:
+    """Row -> g from the plot's own tick labels (an independent read of its scale)."""
+    ticks = [
+        (r, float(m.group(1)))
+        for r, ln in enumerate(lines)
+        if (m := re.match(r"\s*([+-]\d+\.\d)┤", ln))
+    ]
+    assert len(ticks) >= 2, lines
+    (r0, g0), (r1, g1) = ticks[0], ticks[-1]
+    return lambda row: g0 + (row - r0) * (g1 - g0) / (r1 - r0)
+
+
+def test_profile_braille_follows_commanded_g(settings):
+    m = Maneuver(mach=0.7, gdot_up=1.5, gdot_down=-1.5, g_peak=3.0, g_min=-0.5)
+    t, g = load_factor_profile(m, settings.flight)
+    width, height, gutter = 70, 22, 6
+    lines = [ln.plain for ln in render_profile(width, height, t, g, [])]
+    assert len(lines) == height
+    row_to_g = _axis_map(lines)
+    g_per_row = abs(row_to_g(1) - row_to_g(0))
+    plot_w = width - gutter
+    end = duration_s(m, settings.flight)
+    checked = 0
+    for col in range(plot_w):
+        rows = [r for r in range(height - 2) if "\u2800" < lines[r][gutter + col] <= "\u28ff"]
+        if not rows:
+            continue
+        t_col = (col + 0.5) / plot_w * end
+        want = float(commanded_g(m, settings.flight, t_col))
+        # The cell holding the curve at this time is within one row (plus the ramp's own
+        # change across the cell) of the commanded value, read on the printed axis.
+        slack = g_per_row * 1.5 + 1.5 * end / plot_w
+        assert min(abs(row_to_g(r) - want) for r in rows) <= slack, (col, rows, want)
+        checked += 1
+    assert checked >= plot_w - 2  # the curve is continuous across the plot
+
+
+def test_profile_limits_labels_offscale_and_flown_marks(settings):
+    m = settings.baseline[1]
+    t, g = load_factor_profile(m, settings.flight)
+    limits = [
+        LimitLine(9.0, "limit +9.0 g", "structural"),
+        LimitLine(-3.0, "limit -3.0 g", "structural"),
+        LimitLine(m.g_peak, "peak +2.0 g", "card"),
+        LimitLine(m.g_min, "min -1.0 g", "card"),
+    ]
+    flown_t = [0.0, 4.0, 8.0]
+    flown_g = [1.0, 1.9, -0.4]
+    lines = [ln.plain for ln in render_profile(80, 20, t, g, limits, flown_t, flown_g)]
+    text = "\n".join(lines)
+    assert "↑ limit +9.0 g off scale" in lines[0]  # +9 g would squash the porpoise: pinned
+    assert "limit -3.0 g" in text and "off scale" not in text.split("limit -3.0 g")[0][-12:]
+    assert "peak +2.0 g" in text and "min -1.0 g" in text
+    assert sum(ln.count(FLOWN_MARK) for ln in lines[:-2]) == 3
+    assert "commanded" in lines[-1] and "flown" in lines[-1]  # legend in words
+
+
+def test_profile_survives_tiny_and_empty_inputs(settings):
+    m = settings.baseline[0]
+    t, g = load_factor_profile(m, settings.flight)
+    for w, h in ((1, 1), (5, 3), (12, 4)):
+        out = render_profile(w, h, t, g, [], [float("nan")], [float("nan")])
+        assert len(out) <= max(h, 3)
+
+
+# --------------------------------------------------------------------------- panels
+
+
+def test_link_strip_says_state_and_drops_in_words():
+    view = LinkView(
+        "stale",
+        "udp 0.0.0.0:49003",
+        4.0,
+        {"truncated": 3, "bad_header": 1},
+        {"mach": 0.7012, "alt_ft": 15012.0, "nz_g": 1.02, "alpha_rad": 0.05, "fuel_lb": 4812.0},
+    )
+    text = plain(link_renderable(view))
+    assert "STALE" in text and "dropped 4" in text
+    assert "bad_header 1" in text and "truncated 3" in text
+    assert "M 0.701" in text and "15,012 ft" in text and "4,812 lb" in text
+    assert "+2.9°" in text  # 0.05 rad
+
+
+class _ListRecording:
+    def __init__(self) -> None:
+        self.rows: list[dict[str, float]] = []
+
+    def write(self, frame: dict[str, float]) -> None:
+        self.rows.append(frame)
+
+
+def test_recording_tap_writes_from_many_threads_and_stops_cleanly():
+    tap = RecordingTap()
+    rec = _ListRecording()
+    tap.on_frame({"time_s": 0.0, "nz_g": 1.0})  # before start: not recorded
+    tap.start(rec)
+
+    def feed(k: int) -> None:
+        for i in range(500):
+            tap.on_frame({"time_s": k * 1000 + i * 0.2, "nz_g": 1.0})
+
+    threads = [threading.Thread(target=feed, args=(k,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert tap.stop() is rec
+    tap.on_frame({"time_s": 1e6, "nz_g": 1.0})  # after stop: not recorded
+    assert len(rec.rows) == tap.frames == 2000
+    assert len(tap.drain()) == 2000 and tap.drain() == []
+
+
+# --------------------------------------------------------------------------- Pilot helpers
+
+
+def _frame(m: Maneuver, settings, t: float, fuel0: float = 4800.0) -> dict[str, float]:
+    f = {name: math.nan for name in CHANNEL_NAMES}
+    f.update(
+        mach=m.mach,
+        rho_slugft3=0.0014962,
+        qbar_psf=0.7 * 1195.0 * m.mach**2,
+        p_rads=0.0,
+        q_rads=0.02 * math.sin(t),
+        r_rads=0.0,
+        alpha_rad=0.04 + 0.03 * math.sin(t),
+        de_rad=-0.03,
+        nz_g=float(commanded_g(m, settings.flight, t)),
+        vtrue_fps=1058.0 * m.mach,
+        alt_ft=15000.0,
+        fuel_flow_pps=1.2,
+        fuel_lb=fuel0 - 1.2 * t,
+        sim_time_s=t,
+    )
+    return f
+
+
+class _Sender:
+    """A UDP sender standing in for X-Plane (DATA packets from synthetic frames)."""
+
+    def __init__(self, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.addr = ("127.0.0.1", port)
+
+    def send(self, data: bytes) -> None:
+        self.sock.sendto(data, self.addr)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+async def _until(pilot, cond: Callable[[], bool], timeout: float = 20.0) -> None:
+    t0 = time.monotonic()
+    while not cond():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError("condition not reached in time")
+        await pilot.pause(0.05)
+
+
+def _new_sortie(tmp_path: Path, settings, policy: str = "fixed") -> Path:
+    d = tmp_path / "sortie"
+    Sortie.create(d, policy, settings, seed=3)
+    return d
+
+
+def _card_text(app: CockpitApp) -> str:
+    from ftplan.tui.card import card_renderable
+
+    view = app.query_one("#card", CardPanel).view
+    assert view is not None
+    return plain(card_renderable(view))
+
+
+# --------------------------------------------------------------------------- Pilot tests
+
+
+def test_record_stop_accept_over_loopback_udp(tmp_path, settings):
+    """A full baseline cycle on the X-Plane path: r, packets over UDP, s, debrief, a, next card."""
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            assert "BASELINE 1/3" in _card_text(app)
+            assert app.rec_state is RecState.IDLE
+            await pilot.press("r")
+            assert app.tap.active and app.rec_state is RecState.RECORDING
+            m = app.card.maneuver
+            sender = _Sender(app.listener.port)
+            ts = np.arange(0.0, duration_s(m, settings.flight) + 1e-9, 0.2)
+            for t in ts:
+                sender.send(encode_frame(_frame(m, settings, float(t))))
+                time.sleep(0.002)
+            sender.close()
+            await _until(pilot, lambda: app.tap.frames == len(ts))
+            await pilot.pause(0.2)  # a tick draws the live points
+            assert app.query_one("#profile").flown_count == len(ts)
+            await pilot.press("s")
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            view = app.screen.view
+            assert view.frames == len(ts)
+            assert view.fuel_burned_lb == pytest.approx(1.2 * ts[-1], abs=0.05)
+            assert view.mach_deviation == pytest.approx(0.0, abs=1e-3)
+            await pilot.press("a")
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            await _until(pilot, lambda: app.screen.finished)
+            assert app.screen.failed is None
+            await pilot.press("enter")
+            await _until(pilot, lambda: not isinstance(app.screen, PlanningScreen))
+            assert "BASELINE 2/3" in _card_text(app)
+        sortie = Sortie.load(d)
+        assert sortie.phase is Phase.FLY
+        first = sortie.slots()[0]
+        assert first.updated and first.recorded
+
+    asyncio.run(run())
+
+
+def test_packet_storm_leaves_ui_responsive_and_recording_intact(tmp_path, settings):
+    """Thousands of malformed datagrams interleaved with good ones over real loopback UDP."""
+    d = _new_sortie(tmp_path, settings)
+    from ftplan.telemetry.recorder import read_telemetry
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            await pilot.press("r")
+            m = app.card.maneuver
+            good = [encode_frame(_frame(m, settings, 0.2 * i)) for i in range(60)]
+            bad = [
+                b"DATA",  # truncated
+                b"JUNK" + b"\x00" * 41,  # bad header
+                b"DATA*" + b"\x01" * 35,  # record area not a multiple of 36
+                b"DATA*" + b"\x00\x00\x00\x00" + b"\x00\x00\xc0\x7f" * 8,  # NaN
+                b"DATA*" + b"\xff" * 9300,  # oversized
+            ]
+            done = threading.Event()
+            sent_bad = [0]
+
+            def storm() -> None:
+                s = _Sender(app.listener.port)
+                for i, pkt in enumerate(good):
+                    for _ in range(40):
+                        s.send(bad[sent_bad[0] % len(bad)])
+                        sent_bad[0] += 1
+                    s.send(pkt)
+                    if i % 10 == 0:
+                        time.sleep(0.005)
+                s.close()
+                done.set()
+
+            th = threading.Thread(target=storm)
+            th.start()
+            # The UI answers keys while the storm is on.
+            t0 = time.monotonic()
+            await pilot.press("question_mark")
+            await _until(pilot, lambda: isinstance(app.screen, HelpScreen), timeout=5)
+            await pilot.press("escape")
+            await _until(pilot, lambda: not isinstance(app.screen, HelpScreen), timeout=5)
+            assert time.monotonic() - t0 < 5
+            th.join()
+            await _until(pilot, lambda: app.tap.frames == len(good))
+            link = app.listener.link()
+            assert sum(link.drops.values()) == sent_bad[0]  # every bad one counted
+            assert len(link.drops) >= 4  # ... by reason
+            await pilot.press("s")
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            assert sum(app.screen.view.drops.values()) == sent_bad[0]
+        tel = read_telemetry(Sortie.load(d).slot_for(1).telemetry_path)
+        want = [float(commanded_g(m, settings.flight, 0.2 * i)) for i in range(60)]
+        assert np.allclose(tel.columns["nz_g"], want, atol=1e-5)
+
+    asyncio.run(run())
+
+
+def test_quit_while_recording_asks_then_saves(tmp_path, settings):
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            await pilot.press("r")
+            m = app.card.maneuver
+            s = _Sender(app.listener.port)
+            for i in range(10):
+                s.send(encode_frame(_frame(m, settings, 0.2 * i)))
+            s.close()
+            await _until(pilot, lambda: app.tap.frames == 10)
+            await pilot.press("q")
+            assert isinstance(app.screen, ConfirmScreen)
+            await pilot.press("n")  # a stray q does not lose or end the recording
+            assert app.tap.active and not isinstance(app.screen, ConfirmScreen)
+            await pilot.press("s")  # stop still works after the refused quit
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+        sortie = Sortie.load(d)
+        assert sortie.phase is Phase.UPDATE  # saved and waiting for update
+
+    asyncio.run(run())
+
+    d2 = tmp_path / "second"
+    Sortie.create(d2, "fixed", settings, seed=4)
+
+    async def run_quit() -> None:
+        app = CockpitApp(d2, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            await pilot.press("r")
+            s = _Sender(app.listener.port)
+            for i in range(7):
+                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
+            s.close()
+            await _until(pilot, lambda: app.tap.frames == 7)
+            await pilot.press("q")
+            await pilot.press("y")
+            await pilot.pause()
+        assert app.return_code == 0
+
+    asyncio.run(run_quit())
+    sortie = Sortie.load(d2)
+    assert sortie.phase is Phase.UPDATE
+    rows = sortie.slot_for(1).telemetry_path.read_text().splitlines()
+    assert len(rows) == 1 + 7  # header + every frame
+
+
+def test_cockpit_reports_a_busy_port_without_crashing(tmp_path, settings):
+    d = _new_sortie(tmp_path, settings)
+    blocker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    blocker.bind(("127.0.0.1", 0))
+    port = blocker.getsockname()[1]
+    try:
+        from ftplan.tui.app import run_cockpit
+
+        code = run_cockpit(d, host="127.0.0.1", port=port)
+        assert code != 0
+
+        async def run() -> None:
+            app = CockpitApp(d, host="127.0.0.1", port=port)
+            async with app.run_test(size=(80, 24)) as pilot:
+                await pilot.pause()
+                assert app.link_view().state == "error"
+                assert "already in use" in app.link_view().note
+
+        asyncio.run(run())
+    finally:
+        blocker.close()
+
+
+def test_run_cockpit_missing_sortie_is_one_line(tmp_path, capsys):
+    from ftplan.tui.app import run_cockpit
+
+    code = run_cockpit(tmp_path / "nope", port=0)
+    err = capsys.readouterr().err
+    assert code != 0 and err.count("\n") == 1 and "Traceback" not in err
+
+
+# --------------------------------------------------------------------------- stand-in flights
+
+
+@pytest.mark.slow
+def test_baseline_flown_on_the_standin_over_udp(tmp_path, settings):
+    """--source sim: r flies the card on the JSBSim stand-in (fast), the recording stops itself
+    at the card's end, the debrief shows the flight, a accepts."""
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, source="sim", host="127.0.0.1", port=0, speed=25.0)
+        async with app.run_test(size=(100, 30)) as pilot:
+            await _until(pilot, lambda: "on condition" in app.sim_note, timeout=60)
+            assert app.link_view().state == "receiving"
+            await pilot.press("r")
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen), timeout=60)
+            view = app.screen.view
+            card_s = duration_s(app.card.maneuver, settings.flight)
+            assert view.frames >= card_s * settings.flight.sample_rate_hz
+            assert view.rms_error_g is not None and view.rms_error_g < 0.15
+            assert view.mach_deviation is not None and view.mach_deviation < 0.03
+            await pilot.press("a")
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            await _until(pilot, lambda: app.screen.finished, timeout=60)
+            assert app.screen.failed is None
+            await pilot.press("enter")
+            await pilot.pause()
+            assert "BASELINE 2/3" in _card_text(app)
+
+    asyncio.run(run())
+
+
+@pytest.mark.slow
+def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings):
+    """From a sample sortie after fit-baseline and one plan: fly the planned card on the
+    stand-in, accept, and watch update → plan (progress bar) → the next planned card."""
+    src = SAMPLES / "planned"
+    if not src.exists():
+        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
+    d = tmp_path / "planned"
+    shutil.copytree(src, d)
+
+    async def run() -> None:
+        app = CockpitApp(d, source="sim", host="127.0.0.1", port=0, speed=25.0)
+        async with app.run_test(size=(100, 30)) as pilot:
+            await pilot.pause()
+            assert "PLANNED 1/" in _card_text(app)
+            await _until(pilot, lambda: "on condition" in app.sim_note, timeout=60)
+            await pilot.press("r")
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen), timeout=60)
+            await pilot.press("a")
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            screen = app.screen
+            await _until(pilot, lambda: screen.finished, timeout=120)
+            assert screen.failed is None, screen.failed
+            bar = screen.query_one("#plan-progress")
+            assert bar.total and bar.progress == bar.total  # simulations / budget, complete
+            await pilot.press("enter")
+            await pilot.pause()
+            assert "PLANNED 2/" in _card_text(app)
+
+    asyncio.run(run())
