@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import io
 import math
 import re
 import shutil
@@ -33,7 +34,7 @@ SAMPLES = Path(__file__).parent / "samples"
 
 
 def plain(renderable, width: int = 100) -> str:
-    con = Console(width=width, record=True, color_system=None, file=open("/dev/null", "w"))
+    con = Console(width=width, record=True, color_system=None, file=io.StringIO())
     con.print(renderable)
     return con.export_text()
 
