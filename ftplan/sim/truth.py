@@ -1,0 +1,100 @@
+"""Ground truth: the JSBSim F-16's own Cm at arbitrary GP states (evaluation only).
+
+Never fed to the planner. Method (facts.md section 3): FCS disabled so the stabilator stays
+where it is put; set ic/* (altitude from density, Mach, alpha, body rates) and
+fcs/elevator-pos-rad; run_ic(); Cm = moments/m-aero-lbsft / (qbar S cbar), the moment about
+the CG, exactly what the in-flight `cm_true` channel reports.
+
+Cm could depend on two things outside the 8-D state: the CG, which the stand-in pins to the
+zero-fuel CG (ftplan.sim.f16.pin_fuel_cg) so fuel burn does not move it, and the
+leading-edge flap, which the FCS schedules from alpha and Mach; with the FCS off that
+schedule (f16.xml `fcs/lef-pos-rad`, gear up, airborne) is applied here. The state's qbar
+is not an input: Cm is a coefficient, and JSBSim's qbar follows from Mach and density.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jsbsim
+import numpy as np
+
+from ftplan.config import Settings
+from ftplan.sim.f16 import initial_conditions, new_exec, quiet
+
+STATE_COLUMNS = (
+    "mach",
+    "rho_slugft3",
+    "qbar_psf",
+    "p_rads",
+    "q_rads",
+    "r_rads",
+    "alpha_rad",
+    "de_rad",
+)
+
+
+def leading_edge_flap_rad(alpha_rad: float, mach: float) -> float:
+    """f16.xml `fcs/lef-pos-rad` switch in flight with the gear up (first true test wins)."""
+    if alpha_rad > 0.2618:
+        return 0.436
+    if alpha_rad > 0.0873:
+        return 0.262
+    if mach > 0.9:
+        return -0.0349
+    return 0.0
+
+
+class CmOracle:
+    """One FGFDMExec with the FCS off, reused for every state (~30 us a state)."""
+
+    def __init__(self, fuel_lb: float, reference_altitude_ft: float = 15000.0) -> None:
+        self.fdm: jsbsim.FGFDMExec = new_exec()
+        initial_conditions(self.fdm, reference_altitude_ft, 0.7, fuel_lb)
+        self.fdm["simulation/models/FGFCS/enabled"] = 0
+        self.area_chord = self.fdm["metrics/Sw-sqft"] * self.fdm["metrics/cbarw-ft"]
+        self._h, self._rho = self._density_table()
+
+    def _density_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """JSBSim's own density vs altitude, so the altitude inversion matches its atmosphere."""
+        h = np.arange(-2000.0, 60001.0, 250.0)
+        rho = np.empty_like(h)
+        with quiet():
+            for i, hi in enumerate(h):
+                self.fdm["ic/h-sl-ft"] = hi
+                self.fdm.run_ic()
+                rho[i] = self.fdm["atmosphere/rho-slugs_ft3"]
+        return h[::-1], rho[::-1]  # increasing density for np.interp
+
+    def altitude_ft(self, rho_slugft3: float) -> float:
+        return float(np.interp(rho_slugft3, self._rho, self._h))
+
+    def cm(self, state: np.ndarray) -> float:
+        mach, rho, _qbar, p, q, r, alpha, de = (float(v) for v in state)
+        fdm = self.fdm
+        fdm["ic/h-sl-ft"] = self.altitude_ft(rho)
+        fdm["ic/mach"] = mach
+        fdm["ic/alpha-rad"] = alpha
+        fdm["ic/beta-rad"] = 0.0
+        fdm["ic/p-rad_sec"] = p
+        fdm["ic/q-rad_sec"] = q
+        fdm["ic/r-rad_sec"] = r
+        fdm["fcs/elevator-pos-rad"] = de
+        fdm["fcs/lef-pos-rad"] = leading_edge_flap_rad(alpha, mach)
+        fdm.run_ic()
+        return float(fdm["moments/m-aero-lbsft"] / (fdm["aero/qbar-psf"] * self.area_chord))
+
+
+@functools.lru_cache(maxsize=8)
+def _oracle(fuel_lb: float, altitude_ft: float) -> CmOracle:
+    return CmOracle(fuel_lb, altitude_ft)
+
+
+def true_cm(states: np.ndarray, settings: Settings) -> np.ndarray:
+    """The model's true Cm at GP states (n, 8) = [mach, rho, qbar, p, q, r, alpha, de]."""
+    x = np.atleast_2d(np.asarray(states, dtype=float))
+    if x.shape[1] != len(STATE_COLUMNS):
+        raise ValueError(f"states must be (n, 8) {STATE_COLUMNS}, got shape {x.shape}")
+    oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft)
+    with quiet():
+        return np.array([oracle.cm(row) for row in x])
