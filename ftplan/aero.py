@@ -47,10 +47,10 @@ class LiftModel:
     """C_L(alpha, M) = C_L0 + (1 - w) a0 alpha / beta_sub + w b0 alpha / beta_sup (App. A-1).
 
     w(M) = (1 + tanh((M - M_t) / dM)) / 2 is the paper's blend. The blend alone does not remove
-    the Prandtl-Glauert singularity at M = 1 (both terms keep weight 1/2 there), so ftplan floors
-    |1 - M^2| at its value at M_t - dM (0.1536 for 0.92): inside the transition band the
-    compressibility factor is held constant instead of blowing up. The action space includes
-    M = 1.0, so this matters.
+    the Prandtl-Glauert singularity at M = 1 (both terms keep weight 1/2 there), so ftplan uses
+    beta = sqrt(|1 - M^2|) floored at its value at M_t - dM (|1 - 0.92^2| = 0.1536): inside the
+    transition band the compressibility factor is held constant instead of blowing up. The
+    action space includes M = 1.0, so this matters.
     """
 
     cl0: float = 0.0
@@ -69,13 +69,13 @@ class LiftModel:
         return 0.5 * (1.0 + np.tanh((m - self.mach_transition) / self.transition_width))
 
     def _basis(self, mach: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """(1 - w)/beta_sub and w/beta_sup: C_L = C_L0 + alpha (a0 s_sub + b0 s_sup)."""
+        """(1 - w)/beta and w/beta, beta = sqrt(max(|1 - M^2|, floor)): C_L = C_L0 + alpha (a0 s_sub
+        + b0 s_sup). |1 - M^2| keeps each term real on the far side of M = 1, where the blend
+        weight makes it negligible anyway."""
         m = np.asarray(mach, float)
-        floor = self._beta_floor()
-        beta_sub = np.sqrt(np.maximum(1.0 - m * m, floor))
-        beta_sup = np.sqrt(np.maximum(m * m - 1.0, floor))
+        beta = np.sqrt(np.maximum(np.abs(1.0 - m * m), self._beta_floor()))
         w = self.blend(m)
-        return (1.0 - w) / beta_sub, w / beta_sup
+        return (1.0 - w) / beta, w / beta
 
     def slope(self, mach: np.ndarray | float) -> np.ndarray:
         """dC_L/dalpha (per rad) of the blended model at Mach M."""

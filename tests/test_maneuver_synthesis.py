@@ -1,0 +1,104 @@
+"""Action space, fixed card and trajectory synthesis in GP input space (Sec. IV-D)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
+from ftplan.belief import STATE_NAMES
+from ftplan.maneuvers import (
+    Maneuver,
+    action_space,
+    load_factor_profile,
+    synthesize,
+    transition_fuel_lb,
+)
+
+MODELS = AeroModels(
+    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
+)
+
+# Table I of the paper: M, gdot_up, gdot_down, g_peak, g_min.
+TABLE_I = [
+    (0.6, 0.5, -0.5, 2.0, -0.5),
+    (0.9, 0.5, -0.5, 2.0, -0.5),
+    (1.0, 0.5, -0.5, 2.0, -0.5),
+    (0.7, 1.5, -1.5, 3.0, -0.5),
+    (0.9, 1.5, -1.5, 3.0, -0.5),
+    (1.0, 1.5, -1.5, 3.0, -0.5),
+    (0.5, 1.5, -1.5, 4.0, -0.5),
+]
+
+
+def _isa(h_ft: float) -> tuple[float, float]:
+    """Independent troposphere ISA: (rho slug/ft^3, a ft/s)."""
+    h = h_ft * 0.3048
+    t = 288.15 - 0.0065 * h
+    p = 101325.0 * (t / 288.15) ** 5.25588
+    rho = p / (287.05287 * t) / 515.378818
+    return rho, float(np.sqrt(1.4 * 287.05287 * t) / 0.3048)
+
+
+def test_136_candidates_and_table_i_card(settings) -> None:
+    cands = action_space(settings.action_space)
+    assert len(cands) == 136 and len(set(cands)) == 136
+    assert not any(m.mach == 0.5 and m.g_peak == 4.0 for m in cands)
+    assert [
+        (m.mach, m.gdot_up, m.gdot_down, m.g_peak, m.g_min) for m in settings.fixed_card
+    ] == TABLE_I
+
+
+def test_state_names_order() -> None:
+    assert STATE_NAMES == (
+        "mach", "rho_slugft3", "qbar_psf", "p_rads", "q_rads", "r_rads", "alpha_rad", "de_rad"
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("mach", [0.5, 0.8, 1.0])
+def test_synthesized_states_follow_sec_iv_d(settings, mach: float) -> None:
+    m = Maneuver(mach=mach, gdot_up=1.5, gdot_down=-0.5, g_peak=3.0, g_min=-1.0)
+    weight = 21000.0
+    c = synthesize(m, MODELS, settings, weight_lb=weight)
+    t, g = load_factor_profile(m, settings.flight)
+    s = c.states
+    assert s.shape == (t.size, 8)
+    assert np.allclose(np.diff(c.time_s), 1.0 / settings.flight.sample_rate_hz)
+    rho, a = _isa(15000.0)
+    qbar = 0.5 * rho * (mach * a) ** 2
+    np.testing.assert_allclose(s[:, 0], mach)
+    np.testing.assert_allclose(s[:, 1], rho, rtol=1e-5)
+    np.testing.assert_allclose(s[:, 2], qbar, rtol=1e-5)
+    assert np.all(s[:, 3] == 0) and np.all(s[:, 5] == 0)
+    np.testing.assert_allclose(s[:, 4], (g - 1) * 32.174049 / (mach * a), rtol=1e-6)
+    # The 5 Hz samples bracket the 3 g peak (2.95 g at t = 2.8 s for a 1.5 g/s pull).
+    assert 1.9 * 32.174049 / (mach * a) < s[:, 4].max() <= 2 * 32.174049 / (mach * a)
+    # alpha reproduces the force-balance lift coefficient through the fitted lift model.
+    np.testing.assert_allclose(
+        MODELS.lift.cl(s[:, 6], mach), g * weight / (qbar * 300.0), rtol=1e-5
+    )
+    np.testing.assert_allclose(s[:, 7], -0.02 - 10.0 / qbar, rtol=1e-5)
+    assert c.duration_s == pytest.approx(t[-1], abs=0.2)
+    flow = np.exp(0.2 + 1.0 * mach - 0.1 * 1.5)
+    assert c.fuel_flow_pps == pytest.approx(flow)
+    assert c.base_fuel_lb == pytest.approx(flow * c.duration_s)
+
+
+def test_default_weight_is_zero_fuel_plus_initial_fuel(settings) -> None:
+    m = settings.baseline[0]
+    w = settings.aircraft.zero_fuel_weight_lb + settings.flight.initial_fuel_lb
+    np.testing.assert_array_equal(
+        synthesize(m, MODELS, settings).states, synthesize(m, MODELS, settings, w).states
+    )
+    heavier = synthesize(m, MODELS, settings, w + 2000.0).states
+    assert heavier[:, 6].max() > synthesize(m, MODELS, settings).states[:, 6].max()
+
+
+def test_transition_fuel_uses_k_per_knot_and_target_mach_flow(settings) -> None:
+    _, a = _isa(15000.0)
+    kt = 0.3 * a * 3600.0 / 6076.115485564304  # 0.3 Mach in knots at 15,000 ft
+    flow_09 = float(MODELS.fuel.flow_pps(0.9, 15000.0))
+    flow_06 = float(MODELS.fuel.flow_pps(0.6, 15000.0))
+    assert transition_fuel_lb(0.6, 0.9, MODELS, settings) == pytest.approx(kt * 0.66 * flow_09)
+    assert transition_fuel_lb(0.9, 0.6, MODELS, settings) == pytest.approx(kt * 0.49 * flow_06)
+    assert transition_fuel_lb(0.7, 0.7, MODELS, settings) == 0.0
