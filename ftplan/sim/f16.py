@@ -66,6 +66,8 @@ def quiet() -> Iterator[None]:
         fd = sys.stdout.fileno()
     except (AttributeError, OSError, ValueError):  # stdout replaced (pytest capture, TUI)
         fd = 1
+    if fd < 0:  # Textual's print capture reports fileno() -1
+        fd = 1
     sys.stdout.flush()
     saved = os.dup(fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
