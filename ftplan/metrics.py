@@ -147,7 +147,7 @@ class SortieMetrics:
         for slot, d in planned:
             u.append(_number(d, "U", slot.debrief_path))
             fuel.append(_number(d, "fuel_since_previous_lb", slot.debrief_path))
-            labels.append(str(d.get("label", "")))
+            labels.append(card_text(d))
             track.append(_number(d, "nz_rms_error_g", slot.debrief_path, allow_none=True))
             rmse.append(d.get("true_rmse"))
         return cls(
@@ -162,6 +162,18 @@ class SortieMetrics:
             true_rmse=tuple(None if v is None else float(v) for v in rmse),
             baseline=tuple(d for _, d in baseline),
         )
+
+
+def card_text(debrief: dict[str, Any]) -> str:
+    """Compact card text for tables, e.g. M0.70 3/-0.5 g 1.5/1.5 g/s."""
+    m = debrief.get("maneuver")
+    try:
+        return (
+            f"M{m['mach']:.2f} {m['g_peak']:g}/{m['g_min']:g} g "
+            f"{m['gdot_up']:g}/{abs(m['gdot_down']):g} g/s"
+        )
+    except (TypeError, KeyError, ValueError):
+        return str(debrief.get("label", ""))
 
 
 def _number(d: dict[str, Any], key: str, path: Any, allow_none: bool = False) -> float:

@@ -1,0 +1,549 @@
+"""The `ftplan` command line: thin Typer wrappers over ftplan.workflow, campaign and report.
+
+A sortie goes: new -> [fly -> update] x 3 baseline -> fit-baseline -> [plan -> fly -> update]
+x 7 -> report. `ftplan status DIR` always says which command comes next. Every user-facing
+problem is one line on stderr and a non-zero exit code.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from ftplan.errors import FtplanError, SortieError
+
+app = typer.Typer(
+    name="ftplan",
+    help=(
+        "Which flight-test maneuver to fly next: a GP model of Cm, wIVR acquisition and "
+        "MCTS / greedy / fixed planners, flown on X-Plane over UDP or on a JSBSim F-16 stand-in."
+        "\n\nA sortie: `ftplan new DIR`, then `ftplan fly DIR` + `ftplan update DIR` for the three "
+        "baseline cards, `ftplan fit-baseline DIR`, then `ftplan plan DIR`, `fly`, `update` for "
+        "each planned card, and `ftplan report DIR`. `ftplan status DIR` tells what is next."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+# Pipes and files get a wide page so the tables stay readable; a terminal gets its own width.
+out = Console(highlight=False, width=None if sys.stdout.isatty() else 120)
+err = Console(stderr=True, highlight=False)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+SortieDir = Annotated[Path, typer.Argument(help="The sortie folder.", show_default=False)]
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")]
+
+
+def _friendly(fn: F) -> F:
+    """Map user-facing problems to one stderr line and a non-zero exit, never a traceback."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except FtplanError as e:
+            typer.echo(f"ftplan: error: {_one_line(e)}", err=True)
+            raise typer.Exit(e.exit_code) from None
+        except OSError as e:
+            where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+            typer.echo(
+                f"ftplan: error: {where}{_one_line(e) if not e.strerror else e.strerror}", err=True
+            )
+            raise typer.Exit(2) from None
+        except KeyboardInterrupt:
+            typer.echo("ftplan: interrupted", err=True)
+            raise typer.Exit(130) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split()) or e.__class__.__name__
+
+
+def _print_json(data: Any) -> None:
+    from ftplan.sortie import _plain
+
+    sys.stdout.write(json.dumps(_plain(data), indent=1, allow_nan=False) + "\n")
+
+
+def _fmt(x: float | None, spec: str) -> str:
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+# --------------------------------------------------------------------------- new / status
+
+
+@app.command()
+@_friendly
+def new(
+    sortie_dir: SortieDir,
+    policy: Annotated[
+        str, typer.Option(help="Planner for the cards after the baseline: mcts, greedy or fixed.")
+    ] = "mcts",
+    config: Annotated[
+        Path | None, typer.Option(help="Settings file (default: configs/ftplan.yaml).")
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Planner (and stand-in pilot) seed.")] = 0,
+    source: Annotated[
+        str, typer.Option(help="Where it will be flown: xplane or sim (the JSBSim stand-in).")
+    ] = "xplane",
+    json_out: JsonFlag = False,
+) -> None:
+    """Create a sortie folder with a snapshot of the settings; its first card is baseline 1."""
+    from ftplan.config import load_settings
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import next_card
+
+    sortie = Sortie.create(sortie_dir, policy, load_settings(config), seed=seed, source=source)
+    card = next_card(sortie)
+    if json_out:
+        _print_json({"sortie": str(sortie.path), "policy": policy, "next_card": card.to_dict()})
+        return
+    out.print(f"created sortie [b]{sortie.path}[/] (policy {policy}, seed {seed}, {source})")
+    _print_card(card)
+    out.print(f"next: [b]{sortie.next_command()}[/]")
+
+
+@app.command()
+@_friendly
+def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
+    """Phase, the next command and the cards flown so far."""
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import status as sortie_status
+
+    st = sortie_status(Sortie.load(sortie_dir))
+    if json_out:
+        _print_json(st.to_dict())
+        return
+    out.print(f"sortie [b]{st.name}[/]  policy {st.policy}  source {st.source}")
+    out.print(
+        f"baseline {st.baseline_done}/{st.baseline_total}, "
+        f"planned {st.planned_done}/{st.planned_total}, phase [b]{st.phase}[/]"
+    )
+    for line in st.cards:
+        out.print(f"  {line}", markup=False)
+    out.print(f"next: [b]{st.next_command}[/]")
+
+
+def _print_card(card: Any) -> None:
+    m = card.maneuver
+    out.print(f"[b]card {card.index:02d}[/]  {card.title()}", markup=True)
+    out.print(
+        f"  Mach {m.mach:.2f}   pull {m.gdot_up:g} g/s to {m.g_peak:+g} g   "
+        f"push {m.gdot_down:g} g/s to {m.g_min:+g} g   back to 1 g",
+        markup=False,
+    )
+    out.print(
+        f"  expected {card.expected_duration_s:.1f} s"
+        + ("" if card.expected_fuel_lb is None else f", {card.expected_fuel_lb:.0f} lb fuel"),
+        markup=False,
+    )
+    if card.rationale:
+        out.print(f"  why: {card.rationale}", markup=False)
+
+
+# --------------------------------------------------------------------------- fly
+
+
+@app.command()
+@_friendly
+def fly(
+    sortie_dir: SortieDir,
+    source: Annotated[
+        str | None,
+        typer.Option(help="xplane (listen for X-Plane UDP) or sim (fly the JSBSim stand-in)."),
+    ] = None,
+    no_tui: Annotated[
+        bool, typer.Option("--no-tui", help="Record headless with a console readout.")
+    ] = False,
+    port: Annotated[
+        int, typer.Option(help="UDP port to listen on (X-Plane's data output destination).")
+    ] = 49003,
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "0.0.0.0",
+    allow_from: Annotated[
+        list[str] | None,
+        typer.Option("--allow-from", help="Accept telemetry only from this sender (repeatable)."),
+    ] = None,
+    duration: Annotated[
+        float | None,
+        typer.Option(
+            help="Stop recording after this many seconds of data (default: the card's "
+            "duration plus 5 s for the pilot to start)."
+        ),
+    ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            help="Fly the card again: the unprocessed recording is moved aside, not lost."
+        ),
+    ] = False,
+    realtime: Annotated[
+        float | None,
+        typer.Option(
+            help="Stand-in speed vs the wall clock (1 = real time; default: as fast "
+            "as possible headless, real time in the cockpit)."
+        ),
+    ] = None,
+) -> None:
+    """Record the next card's maneuver (the three baseline cards come first)."""
+    from ftplan.sortie import Phase, Sortie
+
+    sortie = Sortie.load(sortie_dir)
+    src = source or sortie.source
+    if src not in ("xplane", "sim"):
+        raise SortieError(f"--source: {src!r} is not one of xplane, sim")
+    if sortie.phase is not Phase.UPDATE or not force:
+        sortie.require_phase("fly", Phase.FLY)
+    if not no_tui:
+        from ftplan.tui.app import run_cockpit
+
+        code = run_cockpit(
+            sortie_dir,
+            source=src,
+            host=host,
+            port=port,
+            allow_from=allow_from,
+            speed=realtime or 1.0,
+        )
+        raise typer.Exit(code)
+    if src == "sim":
+        _fly_sim_headless(sortie, realtime, force)
+    else:
+        _fly_xplane_headless(sortie, host, port, allow_from, duration, force)
+
+
+def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> None:
+    from ftplan.workflow import fly_on_standin, make_standin, next_card
+
+    card = next_card(sortie)
+    _print_card(card)
+    out.print("flying it on the stand-in (transition, then the recorded porpoise) ...")
+    t0 = time.monotonic()
+    standin = make_standin(sortie)
+    summary = fly_on_standin(sortie, standin, realtime=realtime, force=force)
+    out.print(
+        f"recorded {summary.frames} frames, {summary.duration_s:.1f} s of data in "
+        f"{time.monotonic() - t0:.1f} s → {summary.path}"
+    )
+    out.print(f"next: [b]ftplan update {sortie.path}[/]")
+
+
+def _fly_xplane_headless(
+    sortie: Any,
+    host: str,
+    port: int,
+    allow_from: list[str] | None,
+    duration: float | None,
+    force: bool,
+) -> None:
+    from ftplan.telemetry.listener import Listener
+    from ftplan.workflow import begin_recording
+
+    listener = Listener(host, port, allow_from=allow_from)
+    listener.start()
+    try:
+        rec = begin_recording(sortie, force=force, source="xplane")
+        card = rec.card
+        limit = duration if duration is not None else card.expected_duration_s + 5.0
+        _print_card(card)
+        out.print(
+            f"recording on UDP {host}:{listener.port} for {limit:.0f} s of data; Ctrl-C stops "
+            "and saves what it has",
+            markup=False,
+        )
+        listener.subscribe(rec.write)
+        reason = "duration"
+        latest: dict[str, float] = {}
+        listener.subscribe(latest.update)
+        try:
+            while rec.elapsed_s < limit:
+                time.sleep(1.0)
+                link = listener.link()
+                out.print(
+                    f"  t {rec.elapsed_s:5.1f} s  frames {rec.frames:4d}  link {link.summary()}  "
+                    f"Nz {_fmt(latest.get('nz_g'), '+.2f')}  M {_fmt(latest.get('mach'), '.3f')}  "
+                    f"alt {_fmt(latest.get('alt_ft'), '.0f')} ft",
+                    markup=False,
+                )
+        except KeyboardInterrupt:
+            reason = "interrupted"
+        summary = rec.close(reason)
+    finally:
+        listener.stop()
+    out.print(f"saved {summary.frames} frames ({summary.duration_s:.1f} s) → {summary.path}")
+    if summary.frames < 2:
+        out.print(
+            "[yellow]almost nothing was received: is X-Plane's data output set to this "
+            f"machine, port {port}? Fly again with --force[/]"
+        )
+    else:
+        out.print(f"next: [b]ftplan update {sortie.path}[/]")
+
+
+# --------------------------------------------------------------------------- update / fit / plan
+
+
+@app.command()
+@_friendly
+def update(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
+    """Ingest the newest maneuver (GP posterior update, no refit) and write its debrief."""
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import update as do_update
+
+    sortie = Sortie.load(sortie_dir)
+    d = do_update(sortie)
+    if json_out:
+        _print_json(d.to_dict())
+        return
+    out.print(f"[b]debrief {d.index:02d}[/] {d.kind}: {d.label}")
+    out.print(
+        f"  Nz peak {d.nz_peak_g:+.2f} g / min {d.nz_min_g:+.2f} g; tracking RMS "
+        f"{_fmt(d.nz_rms_error_g, '.3f')} g, max {_fmt(d.nz_max_error_g, '.3f')} g "
+        f"(pilot start {_fmt(d.align_lag_s, '+.2f')} s)",
+        markup=False,
+    )
+    out.print(
+        f"  Mach {d.mach_mean:.3f} (card {d.mach_target:.2f}, max dev {d.mach_max_dev:.3f}); "
+        f"fuel {d.fuel_burned_lb:.0f} lb in the maneuver"
+        + (
+            ""
+            if d.fuel_since_previous_lb is None
+            else f", {d.fuel_since_previous_lb:.0f} lb since the previous one"
+        )
+        + f"; {d.samples} samples, {d.gaps} gap(s)",
+        markup=False,
+    )
+    if d.dU is not None:
+        out.print(
+            f"  ΔU {d.dU:.4f} (cumulative {_fmt(d.cum_dU, '.4f')}), U {d.U:.4e}; "
+            f"true RMSE {_fmt(d.true_rmse, '.4f')}",
+            markup=False,
+        )
+    out.print(f"next: [b]{sortie.next_command()}[/]")
+
+
+@app.command("fit-baseline")
+@_friendly
+def fit_baseline(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
+    """After the three baseline maneuvers: fit lift/fuel/trim and the GP; freeze hyperparameters."""
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import fit_baseline as do_fit
+
+    sortie = Sortie.load(sortie_dir)
+    with err.status("fitting the aero models and GP hyperparameters ..."):
+        f = do_fit(sortie)
+    if json_out:
+        _print_json(f)
+        return
+    out.print(
+        f"fitted on {f.n_train} points in {f.fit_seconds:.1f} s: U_0 = {f.U0:.4e}, "
+        f"true RMSE {_fmt(f.true_rmse, '.4f')}; Cm from {', '.join(sorted(set(f.cm_methods)))}"
+    )
+    out.print(
+        "  length scales "
+        + " ".join(f"{v:.3g}" for v in f.length_scales)
+        + f"; signal variance {f.signal_variance:.3g}; hyperparameters frozen",
+        markup=False,
+    )
+    out.print(f"next: [b]{sortie.next_command()}[/]")
+
+
+@app.command()
+@_friendly
+def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
+    """Run the sortie's policy and write the next card with its rationale."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import plan as do_plan
+
+    sortie = Sortie.load(sortie_dir)
+    with Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(f"{sortie.policy}: simulations", total=None)
+
+        def progress(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        card = do_plan(sortie, progress=progress)
+    if json_out:
+        _print_json(card.to_dict())
+        return
+    _print_card(card)
+    out.print(f"next: [b]{sortie.next_command()}[/]")
+
+
+# --------------------------------------------------------------------------- report / campaign
+
+
+@app.command()
+@_friendly
+def report(
+    sortie_dirs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Sortie folders, or folders of sorties (a campaign's OUT).", show_default=False
+        ),
+    ],
+    json_out: JsonFlag = False,
+    figures: Annotated[
+        Path | None,
+        typer.Option(help="Write cumulative_dU.png and .svg (±1σ bands) into this folder."),
+    ] = None,
+) -> None:
+    """Per-maneuver table of one sortie, or the Table-III summary and Welch tests of many."""
+    from ftplan.report import build_report, write_figures
+
+    rep = build_report(sortie_dirs)
+    paths = write_figures(rep.summary, figures) if figures is not None else []
+    if json_out:
+        _print_json({**rep.summary, "figures": [str(p) for p in paths]})
+        return
+    for r in rep.renderables():
+        out.print(r)
+    for p in paths:
+        out.print(f"figure: {p}", markup=False)
+
+
+@app.command()
+@_friendly
+def campaign(
+    out_dir: Annotated[
+        Path, typer.Argument(help="Folder for the sorties and the report.", show_default=False)
+    ],
+    policies: Annotated[str, typer.Option(help="Comma-separated policies.")] = "mcts,greedy,fixed",
+    runs: Annotated[int, typer.Option(min=1, help="Sorties per policy.")] = 8,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="Worker processes (default: one per core)."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Run r uses pilot/planner seed SEED + r.")] = 0,
+    planner_maneuvers: Annotated[
+        int | None,
+        typer.Option(min=0, help="Planner maneuvers per sortie (default: the config's, 7)."),
+    ] = None,
+    config: Annotated[Path | None, typer.Option(help="Settings file.")] = None,
+    json_out: JsonFlag = False,
+) -> None:
+    """Fly closed-loop sorties on the stand-in in parallel worker processes, then report.
+
+    Each sortie is 3 baseline + K planned maneuvers with the transitions between them and
+    pilot noise seeded per run (run r of every policy uses seed SEED + r).
+
+    The sorties run through a concurrent.futures executor (ProcessPoolExecutor here). To run
+    them on a cluster, call ftplan.campaign.run_campaign(..., executor=E) from Python with any
+    concurrent.futures.Executor, e.g. E = distributed.Client("tcp://scheduler:8786")
+    .get_executor() for a Dask cluster; workers need ftplan installed and OUT on a shared disk.
+    Sorties already complete in OUT are kept, so a campaign can be resumed.
+    """
+    from ftplan.campaign import parse_policies, run_campaign
+    from ftplan.report import build_report, write_figures
+
+    pols = parse_policies(policies)
+    t0 = time.monotonic()
+    with err.status("flying sorties ...") as st:
+
+        def progress(done: int, total: int, name: str) -> None:
+            st.update(f"flying sorties: {done}/{total} done (last: {name})")
+
+        result = run_campaign(
+            out_dir,
+            pols,
+            runs,
+            workers=workers,
+            seed=seed,
+            planner_maneuvers=planner_maneuvers,
+            config=config,
+            progress=progress,
+        )
+    wall = time.monotonic() - t0
+    for name, msg in result.failures:
+        err.print(f"ftplan: sortie {name} failed: {msg}", markup=False)
+    rep = build_report(result.sortie_dirs)
+    figs = write_figures(rep.summary, out_dir / "figures")
+    result.write_reports(rep, wall)
+    if json_out:
+        _print_json(
+            {
+                **rep.summary,
+                "wall_s": wall,
+                "failures": result.failures,
+                "figures": [str(p) for p in figs],
+            }
+        )
+    else:
+        for r in rep.renderables():
+            out.print(r)
+        out.print(
+            f"{len(result.sortie_dirs)} sorties in {wall:.0f} s; figures in {out_dir / 'figures'}"
+        )
+    if result.failures:
+        raise typer.Exit(1)
+
+
+# --------------------------------------------------------------------------- sim
+
+
+@app.command()
+@_friendly
+def sim(
+    sortie_dir: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Fly this sortie's next card (default: the three baseline cards).",
+            show_default=False,
+        ),
+    ] = None,
+    host: Annotated[str, typer.Option(help="Where to send X-Plane DATA packets.")] = "127.0.0.1",
+    port: Annotated[
+        int, typer.Option(help="UDP port of the listener (ftplan fly --port).")
+    ] = 49003,
+    realtime: Annotated[float, typer.Option(help="Speed vs the wall clock (1 = real time).")] = 1.0,
+    seed: Annotated[int, typer.Option(help="Pilot noise seed.")] = 0,
+    config: Annotated[Path | None, typer.Option(help="Settings file.")] = None,
+) -> None:
+    """Run the JSBSim F-16 stand-in as a standalone process that looks like X-Plane.
+
+    It flies cards and streams DATA packets to HOST:PORT for `ftplan fly --source xplane`
+    (or the cockpit) to record.
+    """
+    from ftplan.config import load_settings
+    from ftplan.sim import serve
+    from ftplan.sortie import Sortie
+    from ftplan.workflow import next_card
+
+    if sortie_dir is not None:
+        sortie = Sortie.load(sortie_dir)
+        settings = sortie.settings
+        cards = [next_card(sortie).maneuver]
+    else:
+        settings = load_settings(config)
+        cards = list(settings.baseline)
+    out.print(f"stand-in: flying {len(cards)} card(s), sending to {host}:{port} at {realtime:g}x")
+    serve(cards, host=host, port=port, realtime=realtime, seed=seed, settings=settings)
+
+
+def main() -> None:  # pragma: no cover - console entry point alternative
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

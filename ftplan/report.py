@@ -1,0 +1,359 @@
+"""Reports over sortie folders: per-maneuver tables, Table-III-style policy summaries, one-sided
+Welch tests, and the cumulative-dU-versus-maneuver figure (PNG, SVG and terminal rendering).
+
+Works on any sortie folder; X-Plane sorties have no truth, so their true RMSE is None.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rich.console import Console, Group
+from rich.table import Table
+from rich.text import Text
+
+from ftplan.errors import SortieError
+from ftplan.metrics import SortieMetrics, card_text, mean_sd, welch_greater
+from ftplan.sortie import Sortie
+
+METRICS = ("dU_tot", "dU_per_fuel", "fuel_lb", "true_rmse")
+POLICY_ORDER = ("mcts", "greedy", "fixed")
+POLICY_NAMES = {"mcts": "MCTS-wIVR", "greedy": "Greedy-wIVR", "fixed": "Fixed card"}
+
+
+def find_sorties(paths: Iterable[str | Path]) -> list[Path]:
+    """Each path is a sortie folder, or a folder of sortie folders (a campaign's OUT)."""
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if (p / "sortie.yaml").exists():
+            out.append(p)
+        elif p.is_dir():
+            found = sorted(q for q in p.iterdir() if (q / "sortie.yaml").exists())
+            if not found:
+                raise SortieError(f"{p}: neither a sortie folder nor a folder of sorties")
+            out.extend(found)
+        else:
+            raise SortieError(f"{p}: no such sortie folder")
+    return out
+
+
+def load_metrics(paths: Iterable[str | Path]) -> list[SortieMetrics]:
+    return [SortieMetrics.from_sortie(Sortie.load(p)) for p in find_sorties(paths)]
+
+
+def _metric_value(m: SortieMetrics, metric: str) -> float | None:
+    return {
+        "dU_tot": m.du_tot,
+        "dU_per_fuel": m.du_per_fuel,
+        "fuel_lb": m.fuel_lb,
+        "true_rmse": m.final_true_rmse,
+    }[metric]
+
+
+def _policies(metrics: Sequence[SortieMetrics]) -> list[str]:
+    present = {m.policy for m in metrics}
+    return [p for p in POLICY_ORDER if p in present] + sorted(present - set(POLICY_ORDER))
+
+
+def _clean(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def cumulative_bands(ms: Sequence[SortieMetrics]) -> tuple[list[float], list[float]]:
+    """Mean and sd (ddof=1) of cumulative dU at each maneuver index across sorties."""
+    k = max((m.k for m in ms), default=0)
+    mat = np.full((len(ms), k), np.nan)
+    for i, m in enumerate(ms):
+        mat[i, : m.k] = m.cum_du
+    means, sds = [], []
+    for j in range(k):
+        mu, sd = mean_sd(list(mat[:, j]))
+        means.append(mu)
+        sds.append(0.0 if not math.isfinite(sd) else sd)
+    return means, sds
+
+
+def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
+    """The --json structure of issue 4 section 4 (plus curves, sd of true RMSE, t and df)."""
+    policies: dict[str, Any] = {}
+    by_policy = {p: [m for m in metrics if m.policy == p] for p in _policies(metrics)}
+    for p, ms in by_policy.items():
+        row: dict[str, Any] = {"n": len(ms)}
+        for metric, key in (
+            ("dU_tot", "dU_tot"),
+            ("dU_per_fuel", "dU_per_fuel"),
+            ("fuel_lb", "fuel"),
+            ("true_rmse", "true_rmse"),
+        ):
+            mu, sd = mean_sd([_metric_value(m, metric) for m in ms])
+            row[f"{key}_mean"], row[f"{key}_sd"] = _clean(mu), _clean(sd)
+        means, sds = cumulative_bands(ms)
+        row["cum_dU_mean"] = [_clean(v) for v in means]
+        row["cum_dU_sd"] = [_clean(v) for v in sds]
+        policies[p] = row
+    welch = []
+    for a, b in itertools.permutations(by_policy, 2):
+        for metric in METRICS:
+            res = welch_greater(
+                [_metric_value(m, metric) for m in by_policy[a]],
+                [_metric_value(m, metric) for m in by_policy[b]],
+            )
+            welch.append(
+                {
+                    "a": a,
+                    "b": b,
+                    "metric": metric,
+                    "p": _clean(res.p),
+                    "t": _clean(res.t),
+                    "df": _clean(res.df),
+                }
+            )
+    return {
+        "policies": policies,
+        "welch": welch,
+        "sorties": [m.to_dict() for m in metrics],
+    }
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def _fmt(x: float | None, spec: str = ".3f") -> str:
+    return "—" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def sortie_table(m: SortieMetrics) -> Table:
+    """Per-maneuver table of one sortie: baseline rows, then the planner maneuvers."""
+    t = Table(title=f"{m.name} — {POLICY_NAMES.get(m.policy, m.policy)} ({m.source})")
+    for col, just in (
+        ("#", "right"),
+        ("card", "left"),
+        ("fuel lb", "right"),
+        ("ΔU", "right"),
+        ("cum ΔU", "right"),
+        ("ΔU/fuel ×1e-4", "right"),
+        ("Nz RMS g", "right"),
+        ("true RMSE", "right"),
+    ):
+        t.add_column(col, justify=just, no_wrap=col == "card")  # type: ignore[arg-type]
+    for i, d in enumerate(m.baseline, start=1):
+        t.add_row(
+            str(i),
+            f"[dim]B[/] {card_text(d)}",
+            _fmt(d.get("fuel_since_previous_lb"), ".0f"),
+            "—",
+            "—",
+            "—",
+            _fmt(d.get("nz_rms_error_g")),
+            "—",
+        )
+    nb = len(m.baseline)
+    t.add_row(
+        "",
+        "[dim]U_0 after baseline[/]",
+        "",
+        _fmt(m.u0, ".3e"),
+        "",
+        "",
+        "",
+        _fmt(m.true_rmse[0] if m.true_rmse else None, ".4f"),
+    )
+    du, cum = m.du, m.cum_du
+    for j in range(m.k):
+        t.add_row(
+            str(nb + j + 1),
+            m.labels[j],
+            _fmt(m.fuel[j], ".0f"),
+            _fmt(du[j]),
+            _fmt(cum[j]),
+            _fmt(du[j] / m.fuel[j] * 1e4 if m.fuel[j] > 0 else None, ".2f"),
+            _fmt(m.tracking_rms_g[j]),
+            _fmt(m.true_rmse[j + 1], ".4f"),
+        )
+    t.add_section()
+    t.add_row(
+        "",
+        "[b]total[/]",
+        _fmt(m.fuel_lb, ".0f"),
+        _fmt(m.du_tot),
+        "",
+        _fmt(m.du_per_fuel * 1e4, ".2f"),
+        "",
+        _fmt(m.final_true_rmse, ".4f"),
+    )
+    return t
+
+
+def _pm(mu: float | None, sd: float | None, spec: str, scale: float = 1.0) -> str:
+    if mu is None:
+        return "—"
+    s = format(mu * scale, spec)
+    return s + (" ± " + format(sd * scale, spec) if sd is not None else "")
+
+
+def policy_table(summary: dict[str, Any]) -> Table:
+    """Table III layout: mean ± sd per policy."""
+    t = Table(title="Sortie uncertainty reduction and fuel (mean ± sd)")
+    for col in ("method", "n", "ΔU_tot", "ΔU/fuel (×10⁻⁴)", "fuel (lb)", "true RMSE"):
+        t.add_column(col, justify="left" if col == "method" else "right")
+    for p, r in summary["policies"].items():
+        t.add_row(
+            POLICY_NAMES.get(p, p),
+            str(r["n"]),
+            _pm(r["dU_tot_mean"], r["dU_tot_sd"], ".3f"),
+            _pm(r["dU_per_fuel_mean"], r["dU_per_fuel_sd"], ".2f", 1e4),
+            _pm(r["fuel_mean"], r["fuel_sd"], ".0f"),
+            _pm(r["true_rmse_mean"], r["true_rmse_sd"], ".4f"),
+        )
+    return t
+
+
+def welch_table(summary: dict[str, Any]) -> Table:
+    """The directional tests: for each metric and pair, a = the policy with the larger mean
+    (all ordered pairs are in the JSON)."""
+    t = Table(title="One-sided Welch t-tests, H1: mean(a) > mean(b)")
+    t.add_column("metric")
+    for col in ("a > b", "t", "df", "p"):
+        t.add_column(col, justify="right")
+    key = {
+        "dU_tot": "dU_tot",
+        "dU_per_fuel": "dU_per_fuel",
+        "fuel_lb": "fuel",
+        "true_rmse": "true_rmse",
+    }
+    pols = summary["policies"]
+    for w in sorted(summary["welch"], key=lambda w: METRICS.index(w["metric"])):
+        ma = pols[w["a"]].get(f"{key[w['metric']]}_mean")
+        mb = pols[w["b"]].get(f"{key[w['metric']]}_mean")
+        if ma is None or mb is None or ma < mb or (ma == mb and w["a"] > w["b"]):
+            continue
+        p = w["p"]
+        mark = "" if p is None else (" *" if p < 0.05 else "")
+        t.add_row(
+            w["metric"],
+            f"{w['a']} > {w['b']}",
+            _fmt(w["t"], ".2f"),
+            _fmt(w["df"], ".1f"),
+            _fmt(p, ".4f") + mark,
+        )
+    t.caption = "* p < 0.05"
+    return t
+
+
+def cumulative_ascii(summary: dict[str, Any], width: int = 56, height: int = 12) -> str:
+    """Terminal rendering of mean cumulative dU vs maneuver index (letters = policies, : = ±1σ)."""
+    curves = {p: (r["cum_dU_mean"], r["cum_dU_sd"]) for p, r in summary["policies"].items()}
+    k = max((len(c[0]) for c in curves.values()), default=0)
+    if k == 0:
+        return "(no planner maneuvers yet)"
+    vals = [
+        v
+        for mu, sd in curves.values()
+        for i, v in enumerate(mu)
+        if v is not None
+        for v in (v, v + (sd[i] or 0.0), v - (sd[i] or 0.0))
+    ]
+    lo, hi = min(0.0, *vals), max(vals) if vals else 1.0
+    hi = hi if hi > lo else lo + 1.0
+    grid = [[" "] * width for _ in range(height)]
+
+    def cell(j: int, v: float) -> tuple[int, int]:
+        x = 0 if k == 1 else round(j * (width - 1) / (k - 1))
+        y = height - 1 - round((v - lo) / (hi - lo) * (height - 1))
+        return x, min(max(y, 0), height - 1)
+
+    for mu, sd in curves.values():
+        for j, v in enumerate(mu):
+            if v is None or not sd[j]:
+                continue
+            x, y_top = cell(j, v + sd[j])
+            _, y_bot = cell(j, v - sd[j])
+            for y in range(y_top, y_bot + 1):
+                if grid[y][x] == " ":
+                    grid[y][x] = ":"
+    for p, (mu, _) in curves.items():
+        mark = p[0].upper()
+        for j, v in enumerate(mu):
+            if v is not None:
+                x, y = cell(j, v)
+                grid[y][x] = mark
+    lines = [f"cumulative ΔU vs planner maneuver (±1σ as ':'), {lo:.3f} … {hi:.3f}"]
+    for r, row in enumerate(grid):
+        label = f"{hi:7.3f} |" if r == 0 else (f"{lo:7.3f} |" if r == height - 1 else "        |")
+        lines.append(label + "".join(row))
+    lines.append("        +" + "-" * width)
+    lines.append("         k=1" + " " * (width - 8) + f"k={k}")
+    lines.append(
+        "         " + "  ".join(f"{p[0].upper()} = {POLICY_NAMES.get(p, p)}" for p in curves)
+    )
+    return "\n".join(lines)
+
+
+def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
+    """cumulative_dU.png and .svg: mean cumulative dU per policy with ±1σ bands (Agg backend)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    for p, r in summary["policies"].items():
+        mu = np.array([np.nan if v is None else v for v in r["cum_dU_mean"]])
+        sd = np.array([0.0 if v is None else v for v in r["cum_dU_sd"]])
+        if mu.size == 0:
+            continue
+        k = np.arange(1, mu.size + 1)
+        (line,) = ax.plot(k, mu, marker="o", label=f"{POLICY_NAMES.get(p, p)} (n={r['n']})")
+        ax.fill_between(k, mu - sd, mu + sd, color=line.get_color(), alpha=0.2, linewidth=0)
+    ax.set_xlabel("planner maneuver index k")
+    ax.set_ylabel(r"cumulative $\sum_{i\leq k} \Delta U_i$")
+    ax.set_title("Cumulative uncertainty reduction (±1σ across sorties)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths = [out / "cumulative_dU.png", out / "cumulative_dU.svg"]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return paths
+
+
+@dataclass(frozen=True)
+class Report:
+    metrics: list[SortieMetrics]
+    summary: dict[str, Any]
+
+    def renderables(self) -> list[Any]:
+        if len(self.metrics) == 1:
+            return [sortie_table(self.metrics[0])]
+        return [
+            policy_table(self.summary),
+            welch_table(self.summary),
+            Text(cumulative_ascii(self.summary)),
+        ]
+
+    def text(self, width: int = 110) -> str:
+        """Plain-text rendering (for files and logs)."""
+        console = Console(width=width, record=True, file=_Null(), color_system=None)
+        console.print(Group(*self.renderables()))
+        return console.export_text()
+
+
+class _Null:
+    def write(self, _s: str) -> int:
+        return 0
+
+    def flush(self) -> None:
+        pass
+
+
+def build_report(paths: Iterable[str | Path]) -> Report:
+    metrics = load_metrics(paths)
+    return Report(metrics, summarize(metrics))

@@ -1,0 +1,179 @@
+"""The sortie cycle on the stand-in: baseline, fit, plan, update; phases; re-analysis from disk.
+
+Recordings here go straight from the stand-in into ManeuverRecording (no UDP, for speed); the
+UDP path is tested end to end in test_campaign.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+
+import numpy as np
+import pytest
+
+from ftplan import workflow as wf
+from ftplan.errors import SortieError
+from ftplan.sortie import Phase, Sortie, read_mapping, read_npz
+
+pytestmark = pytest.mark.slow
+
+
+def _record(sortie: Sortie, standin) -> wf.RecordingSummary:
+    card = wf.next_card(sortie)
+    standin.transition(card.maneuver)
+    rec = wf.begin_recording(sortie, source="sim")
+    standin.fly(card.maneuver, send=rec.write)
+    return rec.close("complete")
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory, settings):
+    """A greedy sortie with its three baseline maneuvers flown and fitted (2 planner cards)."""
+    path = tmp_path_factory.mktemp("wf") / "fitted"
+    sortie = Sortie.create(
+        path, "greedy", dataclasses.replace(settings, planner_maneuvers=2), seed=3, source="sim"
+    )
+    standin = wf.make_standin(sortie, seed=3)
+    debriefs = []
+    for _ in range(3):
+        _record(sortie, standin)
+        debriefs.append(wf.update(sortie))
+    fit = wf.fit_baseline(sortie)
+    return path, fit, debriefs
+
+
+def _copy(fitted, tmp_path) -> Sortie:
+    dest = tmp_path / "copy"
+    shutil.copytree(fitted[0], dest)
+    return Sortie.load(dest)
+
+
+def test_baseline_debriefs_and_fit(fitted):
+    path, fit, debriefs = fitted
+    assert [d.index for d in debriefs] == [1, 2, 3]
+    for d, mach in zip(debriefs, (0.5, 0.7, 0.9), strict=True):
+        assert d.kind == "baseline" and d.maneuver.mach == mach
+        # vs the card, so it includes the seeded pilot execution errors (peak, rate, delay)
+        assert d.nz_rms_error_g < 0.3 and d.mach_max_dev < 0.08
+        assert d.samples > 50 and d.gaps == 0
+        assert d.U is None and d.dU is None  # no GP before fit-baseline
+    assert debriefs[0].fuel_since_previous_lb is None
+    assert debriefs[1].fuel_since_previous_lb > debriefs[1].fuel_burned_lb > 0  # + transition
+    assert fit.U0 > 0 and fit.n_train > 150
+    assert fit.true_rmse is not None  # flown on the stand-in: truth exists
+    sortie = Sortie.load(path)
+    assert sortie.phase is Phase.PLAN
+    assert set(read_npz(sortie.model_dir / "grid.npz")) >= {"grid", "weights", "true_cm"}
+    assert read_npz(sortie.model_dir / "grid.npz")["grid"].shape == (390, 8)
+
+
+def test_wrong_phase_changes_nothing(fitted, tmp_path):
+    sortie = _copy(fitted, tmp_path)
+    before = sorted(p.name for p in sortie.path.rglob("*"))
+    with pytest.raises(SortieError, match="phase is 'plan'.*ftplan plan"):
+        wf.update(sortie)
+    with pytest.raises(SortieError, match="phase is 'plan'"):
+        wf.fit_baseline(sortie)
+    with pytest.raises(SortieError, match="phase is 'plan'"):
+        wf.begin_recording(sortie)
+    assert sorted(p.name for p in sortie.path.rglob("*")) == before
+
+
+def test_plan_fly_update_metrics_and_acquisition_from_disk(fitted, tmp_path):
+    sortie = _copy(fitted, tmp_path)
+    seen = []
+    card = wf.plan(sortie, progress=lambda d, t: seen.append((d, t)))
+    assert seen and card.kind == "planned" and card.index == 4 and card.k == 1
+    assert card.expected_fuel_lb > 0 and card.rationale
+    assert sortie.phase is Phase.FLY
+    _record(sortie, wf.make_standin(sortie))
+    d = wf.update(sortie)
+    fit = read_mapping(sortie.model_dir / "fit.yaml")
+    # dU_1 = (U_0 - U_1) / U_0 (facts.md section 1), variance only shrinks with more data
+    assert d.dU == pytest.approx((fit["U0"] - d.U) / fit["U0"])
+    assert 0 < d.dU < 1 and d.cum_dU == pytest.approx(d.dU)
+    assert d.fuel_since_previous_lb > d.fuel_burned_lb > 0
+    assert d.true_rmse is not None and d.n_train > fit["n_train"]
+    _check_acquisition_from_folder(sortie, index=4)
+
+
+def _matern52(a, b, ls, s2):
+    d = (a[:, None, :] - b[None, :, :]) / ls
+    r = np.sqrt((d * d).sum(-1))
+    return s2 * (1 + np.sqrt(5) * r + 5 / 3 * r * r) * np.exp(-np.sqrt(5) * r)
+
+
+def _check_acquisition_from_folder(sortie: Sortie, index: int) -> None:
+    """Recompute three candidates' J_acq with plain numpy (R&W eq. 2.26) from the files alone."""
+    pdir = sortie.plan_dir(index)
+    gp = read_npz(pdir / "gp.npz")
+    grid = read_npz(sortie.model_dir / "grid.npz")
+    rationale = read_mapping_json(pdir / "rationale.json")
+    cands = wf.load_candidates(pdir / "candidates.npz")
+    lo, hi = gp["scale_lower"], gp["scale_upper"]
+    span = np.where(hi - lo > 0, hi - lo, 1.0)
+
+    def z(x):
+        return (x - lo) / span
+
+    ls, s2, sn2 = gp["length_scales"], float(gp["signal_variance"]), float(gp["noise_variance"])
+    xe = z(grid["grid"])
+
+    def post_var(xtrain):
+        k = _matern52(xtrain, xtrain, ls, s2) + sn2 * np.eye(len(xtrain))
+        ke = _matern52(xtrain, xe, ls, s2)
+        return s2 - np.einsum("ij,ij->j", ke, np.linalg.solve(k, ke))
+
+    x = z(gp["x"])
+    var0 = post_var(x)
+    rows = rationale["candidates"]
+    jacq = np.array([r["j_acq"] for r in rows])
+    for i in (int(np.argmax(jacq)), int(np.argmin(jacq)), len(rows) // 2):
+        m, traj = cands[i]
+        assert rows[i]["id"] == m.id
+        j = grid["weights"] @ (var0 - post_var(np.vstack([x, z(traj)])))
+        assert j == pytest.approx(rows[i]["j_acq"], rel=1e-5, abs=1e-12)
+
+
+def read_mapping_json(path):
+    import json
+
+    return json.loads(path.read_text())
+
+
+def test_force_moves_a_recording_aside(fitted, tmp_path):
+    sortie = _copy(fitted, tmp_path)
+    wf.plan(sortie)
+    standin = wf.make_standin(sortie)
+    _record(sortie, standin)
+    assert sortie.phase is Phase.UPDATE
+    with pytest.raises(SortieError, match="already recorded.*--force"):
+        wf.begin_recording(sortie)
+    slot = sortie.slots()[-1]
+    first = slot.telemetry_path.read_text()
+    rec = wf.begin_recording(sortie, force=True, source="sim")
+    rec.discard()
+    kept = list((slot.path / "discarded").glob("telemetry-*.csv"))
+    assert first in [p.read_text() for p in kept]  # moved aside, never destroyed
+    assert sortie.phase is Phase.FLY
+    assert [e["event"] for e in sortie.events()].count("recording_discarded") == 2
+
+
+def test_corrupt_model_file_is_one_line(fitted, tmp_path):
+    sortie = _copy(fitted, tmp_path)
+    (sortie.model_dir / "grid.npz").write_bytes(b"not a zip")
+    with pytest.raises(SortieError, match="grid.npz") as e:
+        wf.plan(sortie)
+    assert "\n" not in str(e.value)
+    (sortie.model_dir / "grid.npz").unlink()
+    shutil.copy(fitted[0] / "model" / "grid.npz", sortie.model_dir / "grid.npz")
+    (sortie.model_dir / "fit.yaml").write_text("U0: -1\n")
+    with pytest.raises(SortieError, match="fit.yaml: U0"):
+        wf.plan(sortie)
+
+
+def test_status_lines(fitted):
+    st = wf.status(Sortie.load(fitted[0]))
+    assert st.phase == "plan" and st.baseline_done == 3 and st.planned_total == 2
+    assert len(st.cards) == 3 and all("[updated]" in c for c in st.cards)
