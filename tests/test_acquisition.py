@@ -1,0 +1,128 @@
+"""Evaluation grid, weights and wIVR against brute-force re-conditioning."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ftplan.acquisition import (
+    evaluation_grid,
+    grid_weights,
+    j_acq,
+    uncertainty,
+    variance_reductions,
+    wivr,
+)
+from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
+from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
+from ftplan.belief.gp import GPBelief
+from ftplan.errors import ConfigError
+from ftplan.maneuvers import action_space, synthesize
+
+MODELS = AeroModels(
+    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
+)
+LENGTH_SCALES = np.array([0.3, 0.5, 0.4, 1.0, 0.3, 1.0, 0.25, 0.5])
+
+
+@pytest.fixture(scope="module")
+def candidates(settings):
+    return [synthesize(m, MODELS, settings) for m in action_space(settings.action_space)]
+
+
+@pytest.fixture(scope="module")
+def belief(settings, candidates):
+    """A belief of ~300 noisy states from a few porpoises; signal variance 1 so 1e-8 bites."""
+    rng = np.random.default_rng(11)
+    x = np.vstack([candidates[i].states for i in (3, 40, 77, 120)])
+    x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
+    y = rng.normal(0, 0.05, x.shape[0])
+    return GPBelief.from_settings(x, y, settings, LENGTH_SCALES, 1.0)
+
+
+def _brute_force(belief: GPBelief, z: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Condition a fresh GP on X plus the candidate's states; compare posterior variances."""
+    before = belief.predict(grid)[1]
+    after = GPBelief(
+        np.vstack([belief.x, z]),
+        np.concatenate([belief.y, np.zeros(z.shape[0])]),  # variances do not depend on y
+        kernel=belief.kernel,
+        mean=belief.mean,
+        noise_variance=belief.noise_variance,
+        scaling=belief.scaling,
+        jitter=(0.0,),
+    ).predict(grid)[1]
+    return before - after
+
+
+def test_grid_is_6x13x5_with_atmosphere_and_trim(settings) -> None:
+    g = evaluation_grid(settings, MODELS)
+    assert g.shape == (390, 8)
+    cube = g.reshape(6, 13, 5, 8)
+    np.testing.assert_allclose(cube[:, 0, 0, 0], [0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
+    np.testing.assert_allclose(cube[0, :, 0, 6], np.arange(-12, 13, 2) * DEG)
+    np.testing.assert_allclose(cube[0, 0, :, 4], np.arange(-10, 11, 5) * DEG)
+    assert np.all(g[:, 3] == 0) and np.all(g[:, 5] == 0)
+    np.testing.assert_allclose(g[:, 1], density_slugft3(15000.0))
+    qbar = dynamic_pressure_psf(g[:, 0], 15000.0)
+    np.testing.assert_allclose(g[:, 2], qbar)
+    np.testing.assert_allclose(g[:, 7], -0.02 - 10.0 / qbar)
+
+
+def test_weights_uniform_or_validated_list(settings) -> None:
+    w = grid_weights(settings)
+    assert w.shape == (390,) and w.sum() == pytest.approx(1.0) and np.ptp(w) == 0
+    custom = tuple(float(i % 3 + 1) for i in range(390))
+    eg = dataclasses.replace(settings.evaluation_grid, weights=custom)
+    w2 = grid_weights(dataclasses.replace(settings, evaluation_grid=eg))
+    assert w2.sum() == pytest.approx(1.0) and w2[2] == pytest.approx(3 * w2[0])
+    for bad, msg in [((1.0,) * 389, "need 390"), ((-1.0,) + (1.0,) * 389, "non-negative")]:
+        eg = dataclasses.replace(settings.evaluation_grid, weights=bad)
+        with pytest.raises(ConfigError, match=msg):
+            grid_weights(dataclasses.replace(settings, evaluation_grid=eg))
+
+
+def test_variance_reductions_equal_brute_force(settings, candidates, belief) -> None:
+    grid = evaluation_grid(settings, MODELS)
+    picks = [0, 3, 57, 100, 135]  # 3 overlaps the training porpoise it came from
+    dvar = variance_reductions(belief, [c.states for c in candidates], grid)
+    assert dvar.shape == (136, 390)
+    for a in picks:
+        np.testing.assert_allclose(
+            dvar[a], _brute_force(belief, candidates[a].states, grid), rtol=0, atol=1e-8
+        )
+    assert dvar[picks].max() > 1e-3  # the comparison is not between zeros
+
+
+def test_per_candidate_path_equals_brute_force(settings, belief) -> None:
+    # Distinct random states in every candidate: takes the per-candidate (not shared-Gram) path.
+    rng = np.random.default_rng(5)
+    lo, hi = belief.scaling.lower, belief.scaling.upper
+    trajs = [lo + (hi - lo) * rng.random((6, 8)) for _ in range(25)]
+    trajs[0] = np.vstack([trajs[0], trajs[0][:2]])  # repeated states merge exactly
+    grid = evaluation_grid(settings, MODELS)
+    dvar = variance_reductions(belief, trajs, grid)
+    for a in (0, 1, 24):
+        np.testing.assert_allclose(dvar[a], _brute_force(belief, trajs[a], grid), rtol=0, atol=1e-8)
+
+
+def test_j_acq_is_the_drop_in_weighted_uncertainty(settings, candidates, belief) -> None:
+    grid = evaluation_grid(settings, MODELS)
+    w = grid_weights(settings)
+    dvar, var = wivr(belief, [c.states for c in candidates[:20]], grid)
+    assert np.all(dvar >= 0) and np.all(dvar <= var)
+    assert uncertainty(belief, grid, w) == pytest.approx(float(w @ var))
+    a = int(np.argmax(j_acq(dvar, w)))
+    z = candidates[a].states
+    after = GPBelief(
+        np.vstack([belief.x, z]),
+        np.concatenate([belief.y, np.zeros(len(z))]),
+        kernel=belief.kernel,
+        mean=belief.mean,
+        noise_variance=belief.noise_variance,
+        scaling=belief.scaling,
+    )
+    drop = uncertainty(belief, grid, w) - uncertainty(after, grid, w)
+    assert j_acq(dvar, w)[a] == pytest.approx(drop, rel=1e-9)

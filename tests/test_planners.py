@@ -1,0 +1,184 @@
+"""Planners: MCTS lookahead on a hand-built case, MCTS == greedy at depth 1 without penalties,
+determinism and progress, the fixed card, rationale."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from ftplan.acquisition import evaluation_grid, grid_weights
+from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
+from ftplan.belief.gp import GPBelief
+from ftplan.errors import FtplanError
+from ftplan.maneuvers import Maneuver, action_space, synthesize, transition_fuel_lb
+from ftplan.planners import PlanningState, SearchProblem, make_planner
+from ftplan.planners.fixed import CardExhaustedError
+
+MODELS = AeroModels(
+    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
+)
+
+
+def _with(settings, **blocks):
+    """settings with fields of its sub-blocks replaced, e.g. mcts={"depth": 1}."""
+    return dataclasses.replace(
+        settings,
+        **{k: dataclasses.replace(getattr(settings, k), **v) for k, v in blocks.items()},
+    )
+
+
+@pytest.fixture(scope="module")
+def candidates(settings):
+    return [synthesize(m, MODELS, settings) for m in action_space(settings.action_space)]
+
+
+@pytest.fixture(scope="module")
+def world(settings, candidates):
+    rng = np.random.default_rng(3)
+    x = np.vstack([synthesize(m, MODELS, settings).states for m in settings.baseline])
+    x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
+    belief = GPBelief.from_settings(x, rng.normal(0, 0.02, len(x)), settings, np.full(8, 0.3), 1e-3)
+    return belief, evaluation_grid(settings, MODELS), grid_weights(settings)
+
+
+def _hand_built(settings) -> SearchProblem:
+    """Four grid points. A reduces three of them by 0.8 (best one-step J_acq 0.6) but leaves
+    little for a follow-up (best: A then C, 0.6 + 0.95 * 0.3 = 0.885); B and C are complementary
+    (B then C: 0.525 + 0.95 * 0.475 = 0.976, C then B: 0.975). Same Mach, no fuel."""
+    dvar = np.array([[0.8, 0.8, 0.8, 0.0], [1.0, 1.0, 0.0, 0.1], [0.0, 0.0, 1.0, 1.0]])
+    return SearchProblem(
+        dvar,
+        var_root=np.ones(4),
+        weights=np.full(4, 0.25),
+        base_fuel=np.zeros(3),
+        action_mach=np.full(3, 0.7),
+        flow=np.ones(3),
+        settings=settings,
+    )
+
+
+@dataclasses.dataclass
+class _Fake:
+    maneuver: Maneuver
+
+
+FAKES = [_Fake(Maneuver(0.7, 0.5, -0.5, g, -0.5)) for g in (2.0, 3.0, 4.0)]
+
+
+def _search_settings(settings, **mcts):
+    return _with(settings, mcts=mcts, reward={"lambda_fuel": 0.0, "lambda_trans": 0.0})
+
+
+def test_mcts_looks_ahead_where_greedy_is_myopic(settings) -> None:
+    s = _search_settings(settings, simulations_per_action=300)
+    problem = _hand_built(s)
+    state = PlanningState(mach=0.7, fuel_remaining_lb=3000.0)
+    assert make_planner("greedy", s).choose(problem, state, FAKES).index == 0
+    out = make_planner("mcts", s).search(problem, state)
+    assert out.choice in (1, 2)  # B or C: the pair that covers the envelope
+    assert out.visits.sum() == 900
+    # Running-mean Q never exceeds the best two-step return from that root action.
+    best_two_step = np.array([0.885, 0.976, 0.975]) / problem.jacq_median
+    assert np.all(out.values <= best_two_step + 1e-3)
+    assert out.values[out.choice] > out.values[0]
+
+
+def test_in_tree_variance_state_clamps_and_floors(settings) -> None:
+    problem = _hand_built(settings)
+    var = np.maximum(problem.var_root - problem.dvar[0], 0.0)  # after A: [0.2, 0.2, 0.2, 1]
+    np.testing.assert_allclose(var, [0.2, 0.2, 0.2, 1.0])
+    np.testing.assert_allclose(problem.j_acq(var), [0.15, 0.125, 0.3])
+    assert problem.jacq_median == pytest.approx(0.525)
+
+
+def test_mcts_depth_one_without_penalties_equals_greedy(settings, candidates, world) -> None:
+    s = _search_settings(settings, depth=1)
+    belief, grid, w = world
+    state = PlanningState(mach=0.8, fuel_remaining_lb=4000.0)
+    m = make_planner("mcts", s, seed=4).plan(belief, grid, w, state, candidates)
+    g = make_planner("greedy", s).plan(belief, grid, w, state, candidates)
+    assert m.index == g.index
+    assert m.rationale["simulations"] == 5 * 136 == 680
+
+
+def test_mcts_is_seeded_deterministic_and_reports_progress(settings, candidates, world) -> None:
+    belief, grid, w = world
+    state = PlanningState(mach=0.7, fuel_remaining_lb=3500.0, step=2)
+    calls: list[tuple[int, int]] = []
+    a = make_planner("mcts", settings, seed=9).plan(
+        belief, grid, w, state, candidates, progress=lambda d, t: calls.append((d, t))
+    )
+    b = make_planner("mcts", settings, seed=9).plan(belief, grid, w, state, candidates)
+    assert a.index == b.index
+    assert [r["n"] for r in a.rationale["candidates"]] == [
+        r["n"] for r in b.rationale["candidates"]
+    ]
+    assert calls[-1] == (680, 680) and len(calls) == 68
+    assert all(t == 680 for _, t in calls) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+    rows = a.rationale["candidates"]
+    assert sum(r["n"] for r in rows) == 680 and min(r["n"] for r in rows) >= 1
+    best_q = max(r["q"] for r in rows)
+    assert rows[a.index]["q"] == best_q and a.rationale["best"] == rows[a.index]["id"]
+    assert a.rationale["runner_up"] != a.rationale["best"]
+    # The root reward is normalised by the median root J_acq.
+    assert np.median([r["acq_norm"] for r in rows]) == pytest.approx(1.0)
+    json.dumps(a.to_dict())  # JSON-able
+
+
+def test_reward_terms_use_fuel_and_transition(settings, candidates, world) -> None:
+    belief, grid, w = world
+    problem = SearchProblem.from_belief(belief, grid, w, candidates, settings)
+    terms = problem.reward_terms(problem.var_root, 2000.0, 0.6)
+    i = next(k for k, c in enumerate(candidates) if c.maneuver.mach == 0.9)
+    f = candidates[i].base_fuel_lb + transition_fuel_lb(0.6, 0.9, MODELS, settings)
+    assert terms["fuel_lb"][i] == pytest.approx(f)
+    assert terms["j_fuel"][i] == pytest.approx(f / 2000.0)
+    assert terms["j_trans"][i] == pytest.approx(0.3 / 1.4)
+    r = settings.reward
+    expected = terms["acq_norm"][i] - r.lambda_fuel * f / 2000.0 - r.lambda_trans * 0.3 / 1.4
+    assert terms["total"][i] == pytest.approx(expected)
+
+
+def test_greedy_reward_objective_prefers_staying_when_moving_is_expensive(
+    settings, candidates, world
+) -> None:
+    belief, grid, w = world
+    s = _with(settings, greedy={"objective": "reward"}, reward={"lambda_trans": 1e3})
+    r = make_planner("greedy", s).plan(belief, grid, w, PlanningState(0.9, 4000.0), candidates)
+    assert r.maneuver.mach == 0.9 and r.rationale["objective"] == "reward"
+
+
+def test_fixed_card_in_order_even_when_pruned(settings, candidates, world) -> None:
+    belief, grid, w = world
+    planner = make_planner("fixed", settings)
+    problem = SearchProblem.from_belief(belief, grid, w, candidates, settings)
+    chosen = [
+        planner.choose(problem, PlanningState(0.7, 4000.0, k), candidates).maneuver
+        for k in range(7)
+    ]
+    assert chosen == list(settings.fixed_card)
+    last = planner.choose(problem, PlanningState(0.7, 4000.0, 6), candidates)
+    assert last.index is None and len(last.rationale["candidates"]) == 136  # a7 is pruned
+    first = planner.choose(problem, PlanningState(0.7, 4000.0, 0), candidates)
+    assert candidates[first.index].maneuver == settings.fixed_card[0]
+    extra = [*candidates, synthesize(settings.fixed_card[6], MODELS, settings)]
+    r = planner.plan(belief, grid, w, PlanningState(0.7, 4000.0, 6), extra)
+    assert r.index == 136 and r.rationale["candidates"][136]["j_acq"] > 0
+    with pytest.raises(CardExhaustedError, match="7 maneuvers"):
+        planner.choose(problem, PlanningState(0.7, 4000.0, 7), candidates)
+
+
+def test_make_planner_rejects_unknown_policy(settings) -> None:
+    with pytest.raises(FtplanError, match="unknown policy 'random'"):
+        make_planner("random", settings)
+
+
+def test_plan_result_dict_names_the_maneuver(settings) -> None:
+    s = _search_settings(settings, simulations_per_action=5)
+    r = make_planner("greedy", s).choose(_hand_built(s), PlanningState(0.7, 1000.0), FAKES)
+    d = r.to_dict()
+    assert d["maneuver"] == FAKES[0].maneuver.to_dict() and d["policy"] == "greedy"
+    assert d["best"] == FAKES[0].maneuver.id and d["runner_up"] == FAKES[1].maneuver.id
