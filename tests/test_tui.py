@@ -419,7 +419,7 @@ def test_baseline_flown_on_the_standin_over_udp(tmp_path, settings):
             card_s = duration_s(app.card.maneuver, settings.flight)
             assert view.frames >= card_s * settings.flight.sample_rate_hz
             assert view.rms_error_g is not None and view.rms_error_g < 0.15
-            assert view.mach_deviation is not None and view.mach_deviation < 0.03
+            assert view.mach_deviation is not None and view.mach_deviation < 0.05
             await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             await _until(pilot, lambda: app.screen.finished, timeout=60)

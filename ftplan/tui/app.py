@@ -94,6 +94,7 @@ class CockpitApp(App[int]):
         self.last_summary: Any = None
         self.sim: Any = None  # StandInSource with --source sim
         self.sim_note = ""
+        self._sim_expect: tuple[int, float] | None = None  # (datagrams sent, deadline)
         self.link_error = ""
         self._drops_at_start: dict[str, int] = {}
         self._own_listener = False
@@ -342,18 +343,32 @@ class CockpitApp(App[int]):
                 "stand-in on condition: press r" if ok else f"stand-in: {payload.reason}"
             )
         elif kind == "flown":
-            problems = getattr(payload, "problems", ())
+            result, sent = payload
+            problems = getattr(result, "problems", ())
             self.sim_note = "card flown" + (f" ({'; '.join(problems)})" if problems else "")
-            # The last packets are still in flight over loopback: stop a moment later.
             if self.tap.active:
-                self.set_timer(0.5, self._stop_after_card)
+                # Stop once every datagram sent has arrived (or after a second: UDP may drop).
+                self._sim_expect = (sent, self.clock() + 1.0)
+            elif self.sim is not None:
+                self.sim.resume()
         elif kind == "error":
             self.sim_note = str(payload)
             self.notify(str(payload), severity="error", timeout=10)
 
     def _stop_after_card(self) -> None:
+        """With the stand-in: stop at the card's end once its last datagrams are in."""
+        if self._sim_expect is None:
+            return
+        sent, deadline = self._sim_expect
+        link = self._link_state()
+        arrived = link is not None and link.frames + link.dropped >= sent
+        if not (arrived or self.clock() > deadline):
+            return
+        self._sim_expect = None
         if self.tap.active:
             self.stop_recording(show_debrief=True, reason="complete")
+        if self.sim is not None:
+            self.sim.resume()
 
     # ------------------------------------------------------------------ periodic refresh
 
@@ -361,6 +376,7 @@ class CockpitApp(App[int]):
         return self.listener.link() if self.listener is not None else None
 
     def _tick(self) -> None:
+        self._stop_after_card()
         if self.listener is not None:
             self.listener.drain()  # frames reach us through the tap; keep the queue empty
         self.query_one("#link", LinkStrip).show(self.link_view())

@@ -23,7 +23,9 @@ class StandInSource:
     """Owns one StandIn in one thread; the UI talks to it with prepare() / fly() / stop().
 
     on_event(kind, payload) is called on this thread: kind "ready" (a TransitionResult),
-    "flown" (a FlightResult), or "error" (a one-line message). Use call_from_thread in it.
+    "flown" ((FlightResult, datagrams sent so far)), or "error" (a one-line message). Use
+    call_from_thread in it. After a card it sends nothing until resume(): the hold that follows
+    a porpoise climbs back to the start altitude, which is not part of the card's recording.
     """
 
     def __init__(
@@ -42,6 +44,8 @@ class StandInSource:
         self._on_event = on_event
         self._commands: queue.Queue[tuple[str, Maneuver | None]] = queue.Queue()
         self._stop = threading.Event()
+        self._hold = threading.Event()
+        self._hold.set()
         self._thread: threading.Thread | None = None
         self.flying = False
 
@@ -56,6 +60,10 @@ class StandInSource:
     def fly(self, m: Maneuver) -> None:
         """Fly the porpoise now (the director has started recording)."""
         self._commands.put(("fly", m))
+
+    def resume(self) -> None:
+        """Keep the link live again (steady level hold) once the recording is closed."""
+        self._hold.set()
 
     def stop(self, timeout: float = 5.0) -> None:
         self._stop.set()
@@ -77,8 +85,9 @@ class StandInSource:
                     try:
                         kind, m = self._commands.get_nowait()
                     except queue.Empty:
-                        standin.realtime = self.speed
-                        standin.hold(_HOLD_STEP_S, send)
+                        if self._hold.wait(0.05):
+                            standin.realtime = self.speed
+                            standin.hold(_HOLD_STEP_S, send)
                         continue
                     assert m is not None
                     if kind == "prepare":
@@ -87,10 +96,11 @@ class StandInSource:
                     elif kind == "fly":
                         standin.realtime = self.speed
                         self.flying = True
+                        self._hold.clear()
                         try:
                             result = standin.fly(m, send)
                         finally:
                             self.flying = False
-                        self._on_event("flown", result)
+                        self._on_event("flown", (result, sender.sent))
         except Exception as e:  # keep the cockpit alive and say what broke
             self._on_event("error", f"stand-in stopped: {type(e).__name__}: {e}")
