@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -175,3 +176,43 @@ def test_find_gaps_flags_missed_samples_not_jitter() -> None:
     assert s.expected_samples == 100 and s.samples == 96 and "2 gap(s)" in s.line()
     assert gap_summary([0.0, 0.2, 0.4]).line().endswith("no gaps")
     assert find_gaps([1.0]) == [] and find_gaps([0.0, math.nan, 0.2]) == []
+
+
+def test_rows_are_fsynced_during_a_silence_and_closed_recorder_refuses(tmp_path: Path) -> None:
+    rec = Recorder(tmp_path / "m.csv", "m", flush_every_s=0.05)
+    for i in range(3):
+        rec.write(frame(i))
+    deadline = time.monotonic() + 5.0
+    while rec.rows_flushed < 3 and time.monotonic() < deadline:  # no write() comes to do it
+        time.sleep(0.01)
+    assert rec.rows_flushed == 3 and len(read_telemetry(rec.path)) == 3
+    rec.close()
+    rec.close()  # idempotent
+    with pytest.raises(RecordingError, match="closed"):
+        rec.write(frame(4))
+
+
+def test_listener_to_recorder_over_loopback(tmp_path: Path) -> None:
+    import socket
+
+    from ftplan.telemetry.listener import Listener
+    from ftplan.telemetry.xplane import encode_frame
+
+    path = tmp_path / "m07.csv"
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        with Listener("127.0.0.1", 0, clock="sender") as lis, Recorder(path, "M0.9") as rec:
+            lis.subscribe(rec.write)
+            for i in range(40):
+                f = frame(i) | {"sim_time_s": i * 0.2, "cm_true": -0.01}
+                sender.sendto(encode_frame(f), ("127.0.0.1", lis.port))
+            deadline = time.monotonic() + 5.0
+            while rec.rows < 40 and time.monotonic() < deadline:
+                time.sleep(0.01)
+    finally:
+        sender.close()
+    tel = read_telemetry(path)
+    assert len(tel) == 40 and find_gaps(tel["time_s"]) == []
+    np.testing.assert_allclose(tel["alt_ft"], 15000.0 + np.arange(40))
+    np.testing.assert_allclose(tel["mach"], [frame(i)["mach"] for i in range(40)], rtol=1e-6)
+    assert np.allclose(tel["cm_true"], -0.01) and np.isnan(tel["nz_g"]).all()

@@ -9,8 +9,10 @@ torn last line is dropped on reading.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -39,10 +41,13 @@ def _cell(v: float | None) -> str:
 
 
 class Recorder:
-    """Append frames of one maneuver to `csv_path`.
+    """Append frames of one maneuver to `csv_path` (thread-safe).
 
     Refuses an existing non-empty file unless force=True; then the old file is moved aside
-    to ``<name>.<n>.bak`` (never destroyed). ``flush_every_s`` bounds what a crash can lose.
+    to ``<name>.<n>.bak`` (never destroyed). Each row is handed to the OS as it is written
+    (a killed process loses nothing but possibly a torn last line); rows are fsynced (safe
+    from power loss) at least every ``flush_every_s`` <= 1 s, by a background timer during
+    silences, and on close.
     """
 
     def __init__(
@@ -60,11 +65,12 @@ class Recorder:
         self.path = Path(csv_path)
         self.maneuver_id = maneuver_id
         self.channels = tuple(channels)
-        self.flush_every_s = min(flush_every_s, 1.0)  # the contract: at least once a second
+        self.flush_every_s = min(max(flush_every_s, 0.01), 1.0)  # contract: at least once a second
         self.fsync = fsync
         self.moved_aside: Path | None = None
-        self.rows = 0  # rows written
-        self.rows_flushed = 0  # rows handed to the OS and fsynced: what a crash cannot lose
+        self.rows = 0  # rows written (already with the OS: they survive the process dying)
+        self.rows_flushed = 0  # rows fsynced: they survive a power cut too
+        self._lock = threading.Lock()
         if self.path.exists() and self.path.stat().st_size > 0:
             if not force:
                 raise RecordingError(
@@ -76,40 +82,71 @@ class Recorder:
             self.path.unlink()  # an empty file holds nothing to protect
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            # "x": exclusive create, so a concurrent recorder cannot interleave into this file.
-            self._f = open(self.path, "x", encoding="ascii", newline="")  # noqa: SIM115 (held)
+            # "x": exclusive create, so a concurrent recorder cannot interleave into this file;
+            # line buffering: every row reaches the OS in one write.
+            self._f = open(self.path, "x", encoding="ascii", newline="", buffering=1)  # noqa: SIM115
+            header = [_header_cell(c) for c in self.channels] + [MANEUVER_COLUMN]
+            self._f.write(",".join(header) + "\n")
+            self._sync()
         except OSError as e:
             raise RecordingError(f"{self.path}: cannot create: {e.strerror or e}") from None
-        header = [_header_cell(c) for c in self.channels] + [MANEUVER_COLUMN]
-        self._f.write(",".join(header) + "\n")
-        self._sync()
-        self._last_flush = time.monotonic()
         self._suffix = "," + maneuver_id + "\n"
+        self._closed = threading.Event()
+        self._timer = threading.Thread(target=self._sync_loop, name="ftplan-recorder", daemon=True)
+        self._timer.start()
+
+    @property
+    def closed(self) -> bool:
+        return self._f.closed
 
     def write(self, frame: Mapping[str, float]) -> None:
-        """Append one frame (missing channels are empty cells); flushes when due."""
-        if self._f.closed:
-            raise RecordingError(f"{self.path}: recorder is closed")
-        self._f.write(",".join(_cell(frame.get(c.name)) for c in self.channels) + self._suffix)
-        self.rows += 1
-        if time.monotonic() - self._last_flush >= self.flush_every_s:
-            self._sync()
+        """Append one frame (missing or NaN channels are empty cells); fsyncs when due."""
+        row = ",".join(_cell(frame.get(c.name)) for c in self.channels) + self._suffix
+        with self._lock:
+            if self._f.closed:
+                raise RecordingError(f"{self.path}: recorder is closed")
+            try:
+                self._f.write(row)
+                self.rows += 1
+                if time.monotonic() - self._last_sync >= self.flush_every_s:
+                    self._sync()
+            except OSError as e:
+                raise RecordingError(f"{self.path}: write failed: {e.strerror or e}") from None
 
     def flush(self) -> None:
-        if not self._f.closed:
-            self._sync()
+        with self._lock:
+            if not self._f.closed:
+                self._sync()
 
     def _sync(self) -> None:
         self._f.flush()
         if self.fsync:
             os.fsync(self._f.fileno())
         self.rows_flushed = self.rows
-        self._last_flush = time.monotonic()
+        self._last_sync = time.monotonic()
+
+    def _sync_loop(self) -> None:
+        # During a silence no write() comes to trigger the fsync: do it from here.
+        while not self._closed.wait(self.flush_every_s):
+            with self._lock:
+                if self._f.closed or self.rows_flushed == self.rows:
+                    continue
+                with contextlib.suppress(OSError):  # the next write() reports it
+                    self._sync()
 
     def close(self) -> None:
-        if not self._f.closed:
-            self._sync()
-            self._f.close()
+        with self._lock:
+            if self._f.closed:
+                return
+            self._closed.set()
+            try:
+                self._sync()
+            except OSError as e:
+                raise RecordingError(
+                    f"{self.path}: final flush failed: {e.strerror or e}"
+                ) from None
+            finally:
+                self._f.close()
 
     def __enter__(self) -> Recorder:
         return self
