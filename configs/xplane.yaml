@@ -5,6 +5,11 @@
 # Each record index lists the slots (0..7) ftplan reads, the unit X-Plane sends in that slot
 # and the channel it feeds. A list of slots is summed (per-engine fuel flow, per-tank fuel).
 # `scale` (default 1) multiplies after the unit conversion, e.g. -1 to flip a sign convention.
+#
+# In X-Plane (Settings > Data Output): tick "Network via UDP" for rows 1, 3, 4, 6, 15, 16, 18,
+# 20, 25, 45, 62 and your control-surface row (74 below), set the destination to this
+# machine's IP and port 49003 (`--port`), and the UDP rate to 5 or more packets per second.
+# Rows ticked but not mapped here are ignored (counted in the link state, not dropped).
 version: "11/12"
 
 data:

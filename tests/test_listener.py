@@ -68,8 +68,8 @@ def test_good_and_bad_interleaved_nothing_valid_lost(sender) -> None:
             if i % 3 == 0:
                 sender.sendto(bad_cycle[(i // 3) % len(bad_cycle)][1], (LOOP, lis.port))
                 sent += 1
-            if i % 50 == 0:
-                time.sleep(0.002)  # loopback is lossless, but let a slow CI thread keep up
+            if i % 50 == 49:  # keep within the kernel's receive buffer on a loaded CI box
+                assert wait_for(lambda n=sent: lis.link().datagrams == n)
         assert wait_for(lambda: lis.link().datagrams == sent)
         frames = lis.drain()
         link = lis.link()
