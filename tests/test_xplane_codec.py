@@ -250,3 +250,22 @@ def test_config_validation_one_line_errors(tmp_path) -> None:
             load_xplane_config(write_cfg(tmp_path, text))
         msg = str(e.value)
         assert needle in msg and "xplane.yaml" in msg and "\n" not in msg, msg
+
+
+def test_random_datagrams_only_ever_raise_packet_error() -> None:
+    import numpy as np
+
+    rng = np.random.default_rng(11)
+    cfg = default_config()
+    reasons = set()
+    for _ in range(3000):
+        n = int(rng.integers(0, 400))
+        body = rng.integers(0, 256, n, dtype=np.uint8).tobytes()
+        head = [b"", b"DATA*", b"RREF,", b"DATA"][int(rng.integers(0, 4))]
+        if head == b"DATA*" and rng.random() < 0.5:  # well-formed length, random content
+            body = body[: len(body) // 36 * 36]
+        try:
+            decode_frame(head + body, cfg)
+        except PacketError as e:
+            reasons.add(e.reason)
+    assert {"truncated", "bad_header", "bad_length"} <= reasons

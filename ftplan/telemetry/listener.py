@@ -226,7 +226,11 @@ class Listener:
                 self._monitor.socket_error(msg)
                 self._stop.wait(0.05)  # no busy loop if the error repeats
                 continue
-            self._handle(data, addr, time.monotonic())
+            try:
+                self._handle(data, addr, time.monotonic())
+            except Exception:  # never let one datagram end the stream
+                log.exception("telemetry datagram handling failed")
+                self._monitor.drop("internal_error")
 
     def _handle(self, data: bytes, addr: tuple[str, int], now: float) -> None:
         self._monitor.datagram()
