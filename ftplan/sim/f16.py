@@ -27,12 +27,18 @@ INTERNAL_TANKS = (0, 1)
 TANK_CAPACITY_LB = 3486.0
 INTERNAL_CAPACITY_LB = 2 * TANK_CAPACITY_LB
 TANK_DRAIN_IN = (-174.4, 5.0)  # f16.xml tank location (x, z), which JSBSim keeps as the drain
-# ftplan keeps the fuel's CG at the zero-fuel CG (empty 17,400 lb at (-193, -5.1) in plus the
-# pilot, 230 lb at (-336.2, 0)): burning fuel then leaves the CG, and the true Cm about it,
-# unchanged. Otherwise Cm drifts by up to ~0.02 over a sortie at high lift, and the GP's 8-D
-# state (no CG input) would chase a moving target.
-ZERO_FUEL_CG_IN = ((17400 * -193.0 + 230 * -336.2) / 17630, (17400 * -5.1) / 17630)
+ZERO_FUEL = (17630.0, (17400 * -193.0 + 230 * -336.2) / 17630, (17400 * -5.1) / 17630)  # lb, in, in
+# ftplan holds the CG where the stock model has it with 5,000 lb of internal fuel (ftplan's
+# initial load): empty 17,400 lb at (-193, -5.1) in, pilot 230 lb at (-336.2, 0), fuel at
+# (-174.4, 5). Burning fuel then leaves the CG, and the true Cm about it, unchanged; otherwise
+# Cm drifts by ~0.01 over a sortie at high lift, and the GP's 8-D state (no CG input) would
+# chase a moving target. The envelope stays the stock one (M0.5 tops out near 3.2 g).
+PINNED_CG_IN = (
+    (17630 * ZERO_FUEL[1] + 5000 * -174.4) / 22630,
+    (17630 * ZERO_FUEL[2] + 5000 * 5.0) / 22630,
+)
 STICK_LIMITS = (-1.0, 0.44)  # fcs/elevator-cmd-limiter clips stick + trim to this range
+_MIN_PINNED_FUEL_LB = 50.0  # below this the fuel would have to sit absurdly far aft
 
 # Telemetry channel -> JSBSim property (units already ftplan's internal ones).
 PROPERTIES = {
@@ -103,16 +109,23 @@ def set_fuel(fdm: jsbsim.FGFDMExec, fuel_lb: float) -> None:
 
 
 def pin_fuel_cg(fdm: jsbsim.FGFDMExec) -> None:
-    """Place each internal tank so its fuel sits at the zero-fuel CG.
+    """Place the internal fuel so the aircraft CG stays at PINNED_CG_IN.
 
-    JSBSim puts a tank's fuel at drain + (contents/capacity) * (location - drain), the drain
-    being the XML location (no property moves it), so the location is re-solved as fuel burns
-    (called every output frame; between calls the CG moves by < 1e-3 in).
+    The fuel's CG must be x_f = x_cg + W_zf (x_cg - x_zf) / W_fuel. JSBSim puts a tank's fuel at
+    drain + (contents/capacity) * (location - drain), the drain being the XML location (no
+    property moves it), so each tank's location is re-solved as fuel burns (every output
+    frame; in between the CG moves by < 1e-3 in). Fuel inertia follows (~1% in Iyy at 2,000 lb).
     """
+    total = sum(fdm[f"propulsion/tank[{i}]/contents-lbs"] for i in INTERNAL_TANKS)
     for i in INTERNAL_TANKS:
         frac = fdm[f"propulsion/tank[{i}]/contents-lbs"] / TANK_CAPACITY_LB
-        for axis, drain, target in zip("xz", TANK_DRAIN_IN, ZERO_FUEL_CG_IN, strict=True):
-            loc = drain + (target - drain) / frac if frac > 1e-4 else drain
+        for axis, drain, zf, cg in zip(
+            "xz", TANK_DRAIN_IN, ZERO_FUEL[1:], PINNED_CG_IN, strict=True
+        ):
+            loc = drain
+            if total > _MIN_PINNED_FUEL_LB and frac > 1e-4:
+                fuel_cg = cg + ZERO_FUEL[0] * (cg - zf) / total
+                loc = drain + (fuel_cg - drain) / frac
             fdm[f"propulsion/tank[{i}]/{axis}-position"] = loc
 
 

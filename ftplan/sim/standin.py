@@ -155,7 +155,7 @@ class StandIn:
 
     # ------------------------------------------------------------------ stepping
 
-    def _step(self, stick: float, throttle: float, send: Send, pacer: _Pacer) -> Frame | None:
+    def _step(self, stick: float, throttle: float) -> Frame | None:
         """One 120 Hz step; returns the frame when this step lands on the output rate."""
         self.f16.set_controls(stick, throttle, self.pilot.wings_level(self.f16["attitude/phi-rad"]))
         self.f16.run()
@@ -166,7 +166,6 @@ class StandIn:
         f = self.f16.frame()
         if f["fuel_lb"] <= 1.0:
             raise SimError(f"out of fuel at t = {f['time_s']:.1f} s")
-        self._emit(f, send, pacer)
         return f
 
     def _emit(self, f: Frame, send: Send, pacer: _Pacer) -> None:
@@ -175,16 +174,19 @@ class StandIn:
         if send is not None:
             send(f)
 
-    def _level_step(self, send: Send, pacer: _Pacer) -> Frame | None:
+    def _send_unsent(self, send: Send, pacer: _Pacer) -> None:
+        """Legs other than fly() leave their final frame unsent; the next leg sends it first,
+        so every sample goes out once and a porpoise's stream starts at its card t = 0."""
+        if self.time_s > self._last_sent_t:
+            self._emit(self.f16.frame(), send, pacer)
+
+    def _level_step(self) -> Frame | None:
         """Fly toward the reference altitude at mach_target (transition and hold law)."""
         f16, p = self.f16, self.pilot
         mach = f16["velocities/mach"]
-        s = (
-            self._blend.at(mach, self.fuel_lb)
-            if self._steps % 60 == 0 or self._sched is None
-            else self._sched
-        )
-        self._sched = s
+        if self._sched is None or self._steps % 60 == 0:  # re-blend the schedule at 2 Hz
+            self._sched = self._blend.at(mach, self.fuel_lb)
+        s = self._sched
         n_cmd = p.altitude_nz(
             self.altitude_ft,
             f16["position/h-sl-ft"],
@@ -193,24 +195,32 @@ class StandIn:
         )
         stick = p.pitch(s, n_cmd, 0.0, f16["accelerations/Nz"], self.dt)
         thr = p.power(s, n_cmd, self.mach_target, mach, self.dt)
-        return self._step(stick, thr, send, pacer)
+        return self._step(stick, thr)
+
+    def _level_frame(self) -> Frame:
+        """Level-flight steps up to the next output sample."""
+        f = None
+        while f is None:
+            f = self._level_step()
+        return f
 
     _sched = None
 
     # ------------------------------------------------------------------ legs
 
     def hold(self, seconds: float, send: Send = None) -> None:
-        """Keep flying steady and level (at the reference altitude and the last target Mach)."""
+        """Keep flying steady and level (at the reference altitude and the last target Mach),
+        for `seconds` rounded up to whole output samples."""
         pacer = _Pacer(self.realtime, self.time_s)
         self._sched = None
-        n = max(0, round(seconds / self.dt))
-        for _ in range(n):
-            self._level_step(send, pacer)
-        self._finish_on_frame(send, pacer)
-
-    def _finish_on_frame(self, send: Send, pacer: _Pacer) -> None:
-        while self._steps % self._frame_every:
-            self._level_step(send, pacer)
+        self._send_unsent(send, pacer)
+        n = max(1, math.ceil(seconds / (self._frame_every * self.dt) - 1e-9))
+        for i in range(n):
+            f = self._level_frame()
+            if i < n - 1:
+                self._emit(f, send, pacer)
+            else:
+                pacer.wait(f["time_s"])  # paced, sent by the next leg
 
     def transition(self, m: Maneuver, send: Send = None) -> TransitionResult:
         """Back to the reference altitude, acquire the card's Mach, stabilise (time-limited)."""
@@ -218,13 +228,11 @@ class StandIn:
         pacer = _Pacer(self.realtime, self.time_s)
         self.mach_target = m.mach
         self._sched = None
+        self._send_unsent(send, pacer)
         t0, fuel0 = self.time_s, self.fuel_lb
         stable_for = 0.0
-        converged = False
-        while self.time_s - t0 < tol.time_limit_s:
-            f = self._level_step(send, pacer)
-            if f is None:
-                continue
+        while True:
+            f = self._level_frame()
             ok = (
                 abs(f["mach"] - m.mach) <= tol.mach_tolerance
                 and abs(f["alt_ft"] - self.altitude_ft) <= tol.altitude_tolerance_ft
@@ -232,11 +240,11 @@ class StandIn:
                 and abs(f["nz_g"] - 1.0) <= tol.nz_tolerance_g
             )
             stable_for = stable_for + self._frame_every * self.dt if ok else 0.0
-            if stable_for >= tol.stable_s - 1e-9:
-                converged = True
+            converged = stable_for >= tol.stable_s - 1e-9
+            if converged or self.time_s - t0 >= tol.time_limit_s:
+                pacer.wait(f["time_s"])  # paced, sent by the next leg (the porpoise's t = 0)
                 break
-        self._finish_on_frame(send, pacer)
-        f = self.f16.frame()
+            self._emit(f, send, pacer)
         reason = ""
         if not converged:
             reason = (
@@ -275,12 +283,11 @@ class StandIn:
         ndot_aim = np.where(t_steps >= delay, commanded_g_rate(aim, flight, t_steps - delay), 0.0)
 
         pacer = _Pacer(self.realtime, self.time_s)
-        self._finish_on_frame(send, pacer)  # start on an output sample
         t0, fuel0 = self.time_s, self.fuel_lb
         # Trims at the card's Mach (not the pilot's offset one, which would defeat the cache).
         sched = pitch_schedule(m.mach, self.altitude_ft, self.fuel_lb)
         first = self.f16.frame()
-        if first["time_s"] > self._last_sent_t:
+        if first["time_s"] > self._last_sent_t:  # sent already if this follows another fly()
             self._emit(first, send, pacer)
         frames = [first]
         m_prop = [self.f16["moments/m-prop-lbsft"]]
@@ -291,8 +298,9 @@ class StandIn:
             stick = p.pitch(sched, n_cmd, float(ndot_aim[k]), f16["accelerations/Nz"], dt)
             saturated_steps += p.saturated
             thr = p.power(sched, n_cmd, aim.mach, f16["velocities/mach"], dt)
-            f = self._step(stick, thr, send, pacer)
+            f = self._step(stick, thr)
             if f is not None:
+                self._emit(f, send, pacer)
                 frames.append(f)
                 m_prop.append(f16["moments/m-prop-lbsft"])
         return self._result(

@@ -5,8 +5,8 @@ where it is put; set ic/* (altitude from density, Mach, alpha, body rates) and
 fcs/elevator-pos-rad; run_ic(); Cm = moments/m-aero-lbsft / (qbar S cbar), the moment about
 the CG, exactly what the in-flight `cm_true` channel reports.
 
-Cm could depend on two things outside the 8-D state: the CG, which the stand-in pins to the
-zero-fuel CG (ftplan.sim.f16.pin_fuel_cg) so fuel burn does not move it, and the
+Cm could depend on two things outside the 8-D state: the CG, which the stand-in pins
+(ftplan.sim.f16.pin_fuel_cg) so fuel burn does not move it, and the
 leading-edge flap, which the FCS schedules from alpha and Mach; with the FCS off that
 schedule (f16.xml `fcs/lef-pos-rad`, gear up, airborne) is applied here. The state's qbar
 is not an input: Cm is a coefficient, and JSBSim's qbar follows from Mach and density.
