@@ -287,3 +287,27 @@ def test_listen_benchmark_smoke(capsys) -> None:
     out = json.loads(capsys.readouterr().out)
     assert out["lost"] == 0 and out["packets_per_s"] > 400
     assert [s["sent"] for s in out["steps"]] == [100, 200]
+
+
+def test_sender_clock_reanchors_when_the_sender_restarts(sender) -> None:
+    with Listener(LOOP, 0, clock="sender") as lis:
+        for k, i in enumerate([0, 1, 2, 0, 1]):  # the stand-in (or X-Plane) restarted its clock
+            sender.sendto(good(i), (LOOP, lis.port))
+            assert wait_for(lambda n=k + 1: lis.link().frames == n)
+        t = [f["time_s"] for f in lis.drain()]
+    assert all(b >= a for a, b in zip(t, t[1:], strict=False))  # never steps back
+    assert t[2] - t[0] == pytest.approx(0.4, abs=1e-5) and t[4] - t[3] == pytest.approx(
+        0.2, abs=1e-5
+    )
+
+
+def test_listener_can_be_stopped_and_started_again(sender) -> None:
+    lis = Listener(LOOP, 0)
+    lis.stop()  # not started: harmless
+    for k in range(2):
+        lis.start()
+        sender.sendto(good(k), (LOOP, lis.port))
+        frame = lis.get(timeout=5.0)
+        assert frame is not None and frame["alt_ft"] == k
+        lis.stop()
+    assert lis.link().frames == 2 and not lis.running

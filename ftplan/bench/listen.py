@@ -112,7 +112,7 @@ def _step(rate: float, count: int, pkt: bytes, offset: int) -> dict:
     }
 
 
-def _decode_us(pkt: bytes, n: int = 20000) -> float:
+def _decode_us(pkt: bytes, n: int = 5000) -> float:
     cfg = default_config()
     t = time.perf_counter()
     for _ in range(n):

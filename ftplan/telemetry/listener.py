@@ -91,6 +91,7 @@ class Listener:
         self._t0 = 0.0
         self._sender_offset: float | None = None
         self._last_sender_t = -math.inf
+        self._last = (0.0, 0.0)  # (time_s, monotonic receive time) of the last frame
         self._rref_latest: Frame = {}
         self.queue_overflows = 0  # oldest frames discarded because nobody drained the queue
         self.callback_errors = 0
@@ -261,11 +262,18 @@ class Listener:
     def _timestamp(self, now: float, sender_t: float) -> float:
         t = now - self._t0
         if self.clock != "sender" or not math.isfinite(sender_t):
+            self._last = (t, now)
             return t
-        if self._sender_offset is None or sender_t < self._last_sender_t:
-            self._sender_offset = t - sender_t  # first frame, or the sender restarted
+        if self._sender_offset is None:
+            self._sender_offset = t - sender_t  # first frame: sender time 0 at its arrival
+        elif sender_t < self._last_sender_t:
+            # The sender restarted its clock: continue from the last stamp, never step back.
+            last_t, last_now = self._last
+            self._sender_offset = last_t + (now - last_now) - sender_t
         self._last_sender_t = sender_t
-        return sender_t + self._sender_offset
+        stamp = sender_t + self._sender_offset
+        self._last = (stamp, now)
+        return stamp
 
     def _publish(self, frame: Frame) -> None:
         for cb in self._callbacks:
