@@ -134,6 +134,7 @@ class Listener:
         self.started_wall = time.time()
         self._sender_offset = None
         self._last_sender_t = -math.inf
+        self._rref_latest = {}
         self._monitor.started(self._t0)
         self._thread = threading.Thread(target=self._run, name="ftplan-listener", daemon=True)
         self._thread.start()
