@@ -134,6 +134,11 @@ class XPlaneConfig:
 
     def __post_init__(self) -> None:
         _validate(self, self.source or "xplane config")
+        # Decoding table, built once: index -> ((channel, slots, factor), ...).
+        table = {
+            i: tuple((m.channel, m.slots, m.factor) for m in maps) for i, maps in self.data.items()
+        }
+        object.__setattr__(self, "_decode_table", table)
 
     def channels(self) -> tuple[str, ...]:
         """Channels the DATA map provides, in map order."""
@@ -226,15 +231,28 @@ def decode_data(packet: bytes, max_bytes: int = 9221) -> dict[int, tuple[float, 
         raise PacketError("truncated", "no records")
     if body % RECORD.size:
         raise PacketError("bad_length", f"record area {body} bytes, not a multiple of 36")
+    flat = _records_struct(body // RECORD.size).unpack_from(packet, HEADER_BYTES)
     records: dict[int, tuple[float, ...]] = {}
-    for index, *values in RECORD.iter_unpack(memoryview(packet)[HEADER_BYTES:]):
+    for k in range(0, len(flat), 9):
+        index, values = flat[k], flat[k + 1 : k + 9]
         # NaN or inf anywhere makes the sum non-finite (float32 values cannot overflow a double).
         if not math.isfinite(sum(values)):
             raise PacketError("non_finite", f"record {index}")
         if index in records:
             raise PacketError("duplicate_index", f"record {index}")
-        records[index] = tuple(values)
+        records[index] = values
     return records
+
+
+_RECORDS_STRUCTS: dict[int, struct.Struct] = {}
+
+
+def _records_struct(n: int) -> struct.Struct:
+    """One struct for n records: a single unpack call instead of n (the listener's hot path)."""
+    st = _RECORDS_STRUCTS.get(n)
+    if st is None:
+        st = _RECORDS_STRUCTS[n] = struct.Struct("<" + "i8f" * n)
+    return st
 
 
 def encode_frame(frame: Mapping[str, float], cfg: XPlaneConfig | None = None) -> bytes:
@@ -268,15 +286,21 @@ def decode_frame(packet: bytes, cfg: XPlaneConfig | None = None) -> tuple[Frame,
     records = decode_data(packet, cfg.max_datagram_bytes)
     frame: Frame = {}
     unknown: list[int] = []
+    table = cfg._decode_table  # type: ignore[attr-defined]
     for index, values in records.items():
-        maps = cfg.data.get(index)
+        maps = table.get(index)
         if maps is None:
             unknown.append(index)
             continue
-        for m in maps:
-            used = [values[s] for s in m.slots if values[s] != UNUSED]
-            if used:
-                frame[m.channel] = sum(used) * m.factor
+        for channel, slots, factor in maps:
+            total, sent = 0.0, False
+            for s in slots:
+                v = values[s]
+                if v != UNUSED:
+                    total += v
+                    sent = True
+            if sent:
+                frame[channel] = total * factor
     if len(unknown) == len(records):
         raise PacketError("unknown_index", "records " + ",".join(map(str, unknown)))
     return frame, tuple(unknown)
