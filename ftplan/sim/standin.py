@@ -61,8 +61,10 @@ class FlightResult:
     fuel_used_lb: float
     duration_s: float
     feasible: bool  # the pre-flight check (pull-up trim at g_peak within stick authority)
-    peak_reached: bool  # max Nz came within peak_tolerance_g of the intended g_peak
-    min_reached: bool  # min Nz came within peak_tolerance_g of the intended g_min
+    nz_peak_g: float  # highest Nz over the card (120 Hz, not just the 5 Hz samples)
+    nz_min_g: float  # lowest Nz over the card (120 Hz)
+    peak_reached: bool  # nz_peak_g came within peak_tolerance_g of the intended g_peak
+    min_reached: bool  # nz_min_g came within peak_tolerance_g of the intended g_min
     stick_saturated_s: float  # time spent at a stick stop
     problems: tuple[str, ...] = field(default=())  # human-readable, empty when all is well
 
@@ -293,9 +295,12 @@ class StandIn:
         m_prop = [self.f16["moments/m-prop-lbsft"]]
         saturated_steps = 0
         f16, p, dt = self.f16, self.pilot, self.dt
+        nz_lo = nz_hi = f16["accelerations/Nz"]  # extremes at 120 Hz: 5 Hz samples cut corners
         for k in range(n_steps):
             n_cmd = float(n_aim[k])
-            stick = p.pitch(sched, n_cmd, float(ndot_aim[k]), f16["accelerations/Nz"], dt)
+            nz = f16["accelerations/Nz"]
+            nz_lo, nz_hi = min(nz_lo, nz), max(nz_hi, nz)
+            stick = p.pitch(sched, n_cmd, float(ndot_aim[k]), nz, dt)
             saturated_steps += p.saturated
             thr = p.power(sched, n_cmd, aim.mach, f16["velocities/mach"], dt)
             f = self._step(stick, thr)
@@ -304,7 +309,16 @@ class StandIn:
                 frames.append(f)
                 m_prop.append(f16["moments/m-prop-lbsft"])
         return self._result(
-            m, execution, aim, frames, np.array(m_prop), t0, fuel0, feasible, why, saturated_steps
+            m,
+            execution,
+            aim,
+            frames,
+            np.array(m_prop),
+            t0,
+            fuel0,
+            (feasible, why),
+            saturated_steps,
+            (nz_lo, nz_hi),
         )
 
     def _result(
@@ -316,9 +330,9 @@ class StandIn:
         m_prop: np.ndarray,
         t0: float,
         fuel0: float,
-        feasible: bool,
-        why: str,
+        check: tuple[bool, str],
         saturated_steps: int,
+        nz_range: tuple[float, float],
     ) -> FlightResult:
         flight = self.settings.flight
         t = np.array([f["time_s"] for f in frames]) - t0
@@ -326,16 +340,19 @@ class StandIn:
         mach = np.array([f["mach"] for f in frames])
         n_card = commanded_g(m, flight, t)
         n_aim = commanded_g(aim, flight, t - execution.onset_delay_s)
+        feasible, why = check
         tol = self.cfg.feasibility.peak_tolerance_g
-        peak_ok = bool(nz.max() >= aim.g_peak - tol)
-        min_ok = bool(nz.min() <= aim.g_min + tol)
+        lo, hi = nz_range
+        peak_ok = hi >= aim.g_peak - tol
+        min_ok = lo <= aim.g_min + tol
+        stops = f" (stick at its stop {saturated_steps * self.dt:.1f} s)" if saturated_steps else ""
         problems = []
         if not feasible:
             problems.append(why)
         if not peak_ok:
-            problems.append(f"peak not reached: {nz.max():.2f} g of {aim.g_peak:.2f} g")
+            problems.append(f"peak not reached: {hi:.2f} g of {aim.g_peak:.2f} g{stops}")
         if not min_ok:
-            problems.append(f"minimum not reached: {nz.min():.2f} g of {aim.g_min:.2f} g")
+            problems.append(f"minimum not reached: {lo:.2f} g of {aim.g_min:.2f} g{stops}")
         return FlightResult(
             maneuver=m,
             execution=execution,
@@ -354,6 +371,8 @@ class StandIn:
             fuel_used_lb=fuel0 - self.fuel_lb,
             duration_s=float(t[-1]),
             feasible=feasible,
+            nz_peak_g=hi,
+            nz_min_g=lo,
             peak_reached=peak_ok,
             min_reached=min_ok,
             stick_saturated_s=saturated_steps * self.dt,
