@@ -23,7 +23,7 @@ from textual.widgets import Footer, Static
 
 from ftplan.errors import FtplanError
 from ftplan.sortie import Card, Phase, Sortie
-from ftplan.tui.card import CardPanel, CardView
+from ftplan.tui.card import CardPanel, CardView, load_why
 from ftplan.tui.debrief import DebriefScreen, DebriefView
 from ftplan.tui.help import ConfirmScreen, HelpScreen
 from ftplan.tui.planning import PlanningScreen
@@ -196,6 +196,7 @@ class CockpitApp(App[int]):
                 card,
                 s.flight.reference_altitude_ft,
                 status,
+                load_why(self.sortie, card) if card is not None else None,
             )
         )
         plot = self.query_one("#profile", ProfilePlot)
@@ -404,8 +405,10 @@ class CockpitApp(App[int]):
         if self.link_error:
             return LinkView("error", endpoint, note=self.link_error)
         link = self._link_state()
+        if link is None and not self.live:  # offline view: show what the tap was handed
+            return LinkView("offline", "no listener", frame=self.tap.latest, note=self.sim_note)
         if link is None:
-            return LinkView("lost" if self.live else "waiting", endpoint, note="no listener")
+            return LinkView("lost", endpoint, note="no listener")
         endpoint = f"udp {self.host}:{link.port}"
         note = self.sim_note
         if link.state == "waiting" and self.source == "xplane":

@@ -3,13 +3,72 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from rich.console import Group, RenderableType
 from rich.table import Table
 from rich.text import Text
 from textual.widgets import Static
 
-from ftplan.sortie import Card
+from ftplan.errors import FtplanError
+from ftplan.sortie import Card, Sortie, read_json
+
+
+@dataclass(frozen=True)
+class WhyView:
+    """The planner's reason for the card: the chosen candidate against the runner-up."""
+
+    policy: str
+    simulations: int | None
+    chosen: dict[str, Any]  # one entry of rationale.json "candidates" (j_acq, q, n, fuel_lb)
+    runner_up: dict[str, Any] | None
+
+
+def load_why(sortie: Sortie, card: Card) -> WhyView | None:
+    """From plans/NN/rationale.json; None when it is missing or has no per-candidate data."""
+    path = sortie.plan_dir(card.index) / "rationale.json"
+    if card.kind != "planned" or not path.exists():
+        return None
+    try:
+        r = read_json(path)
+        by_id = {c["id"]: c for c in r.get("candidates", []) if isinstance(c, dict) and "id" in c}
+    except (FtplanError, AttributeError, TypeError):
+        return None
+    chosen = by_id.get(card.maneuver.id)
+    if chosen is None:
+        return None
+    sims = r.get("simulations")
+    return WhyView(
+        policy=str(r.get("policy", sortie.policy)),
+        simulations=int(sims) if isinstance(sims, (int, float)) else None,
+        chosen=chosen,
+        runner_up=by_id.get(r.get("runner_up")),
+    )
+
+
+def _cell(c: dict[str, Any] | None, key: str, fmt: str) -> str:
+    v = None if c is None else c.get(key)
+    return format(v, fmt) if isinstance(v, (int, float)) else "n/a"
+
+
+def why_renderable(why: WhyView) -> RenderableType:
+    title = f"why ({why.policy}" + (f", {why.simulations} simulations)" if why.simulations else ")")
+    t = Table.grid(padding=(0, 1))
+    t.add_column(style="bold", min_width=8)
+    t.add_column(justify="right")
+    t.add_column(justify="right")
+    t.add_row("", "chosen", "runner-up")
+    for label, key, fmt in (
+        ("J_acq", "j_acq", ".3g"),
+        ("Q", "q", ".3g"),
+        ("visits", "n", "d"),
+        ("fuel lb", "fuel_lb", ",.0f"),
+    ):
+        t.add_row(label, _cell(why.chosen, key, fmt), _cell(why.runner_up, key, fmt))
+    parts: list[RenderableType] = [Text(title, style="bold"), t]
+    if why.runner_up is not None:
+        parts.append(Text(f"runner-up {why.runner_up.get('id', '?')}", style="dim"))
+    return Group(*parts)
 
 
 @dataclass(frozen=True)
@@ -21,6 +80,7 @@ class CardView:
     card: Card | None
     start_alt_ft: float
     status: str = ""  # a line for the sortie's state when there is no card (e.g. "complete")
+    why: WhyView | None = None
 
 
 def card_renderable(view: CardView) -> RenderableType:
@@ -52,7 +112,9 @@ def card_renderable(view: CardView) -> RenderableType:
         body.add_row("fuel", f"{card.expected_fuel_lb:,.0f}", "lb")
 
     parts: list[RenderableType] = [head, Text(""), body]
-    if card.rationale or card.kind == "planned":
+    if view.why is not None:
+        parts += [Text(""), why_renderable(view.why)]
+    elif card.rationale or card.kind == "planned":
         why = card.rationale or "no rationale recorded"
         parts += [Text(""), Text("why: ", style="bold").append(why, style="")]
     return Group(*parts)

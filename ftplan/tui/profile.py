@@ -15,7 +15,7 @@ import numpy as np
 from rich.text import Text
 from textual.widget import Widget
 
-from ftplan.maneuvers import Maneuver, load_factor_profile
+from ftplan.maneuvers import Maneuver, commanded_g, load_factor_profile, profile_segments
 
 _BRAILLE_BASE = 0x2800
 # Dot bit for (column 0..1, row 0..3) inside one braille cell (Unicode braille patterns).
@@ -60,7 +60,7 @@ def render_profile(
     limits: Sequence[LimitLine],
     flown_t: Sequence[float] = (),
     flown_g: Sequence[float] = (),
-    offscale_g: float = 1.5,
+    offscale_g: float = 1.0,
 ) -> list[Text]:
     """Render the plot into `height` lines of `width` cells (pure; no widget state).
 
@@ -100,7 +100,8 @@ def render_profile(
     # Commanded curve: sample densely at dot resolution and join vertical steps so steep ramps
     # stay connected.
     if len(t_cmd):
-        ts = np.linspace(0.0, float(t_cmd[-1]), dots_w * 2)
+        # The given samples are kept so the profile's corners (g_peak, g_min) are drawn exactly.
+        ts = np.union1d(np.linspace(0.0, float(t_cmd[-1]), dots_w * 2), t_cmd)
         gs = np.interp(ts, t_cmd, g_cmd)
         prev: tuple[int, int] | None = None
         for t, g in zip(ts, gs, strict=True):
@@ -178,13 +179,16 @@ def render_profile(
 
     legend = Text(no_wrap=True, overflow="crop")
     legend.append(" " * gutter)
-    legend.append("⣿ commanded", STYLE_COMMANDED)
-    legend.append("  ")
-    legend.append(f"{FLOWN_MARK} flown Nz", STYLE_FLOWN)
-    legend.append("  ")
-    legend.append(f"{STRUCTURAL_RULE} limit", STYLE_STRUCTURAL)
-    legend.append("  ")
-    legend.append(f"{CARD_RULE} card", STYLE_CARD)
+    items = [
+        ("⣿ commanded", STYLE_COMMANDED),
+        (f"{FLOWN_MARK} flown Nz", STYLE_FLOWN),
+        (f"{STRUCTURAL_RULE} limit", STYLE_STRUCTURAL),
+        (f"{CARD_RULE} card", STYLE_CARD),
+    ]
+    sep = "  " if sum(len(t) + 2 for t, _ in items) <= plot_w else " "
+    for i, (label, style) in enumerate(items):
+        legend.append(sep if i else "")
+        legend.append(label, style)
     lines.append(legend)
     return lines[:height] if height >= 3 else lines[: max(height, 0)]
 
@@ -206,7 +210,12 @@ class ProfilePlot(Widget):
 
     def set_card(self, m: Maneuver, flight, g_limit_max: float, g_limit_min: float) -> None:
         """Show maneuver m (commanded profile from `flight` settings) against the limits."""
-        self._t_cmd, self._g_cmd = load_factor_profile(m, flight)
+        # The profile's break points plus its 5 Hz samples: corners are exact, not sampled.
+        seg = profile_segments(m, flight)
+        t5, _ = load_factor_profile(m, flight)
+        knots = [seg.t_pull, seg.t_peak, seg.t_push, seg.t_min, seg.t_return, seg.t_level]
+        self._t_cmd = np.union1d(t5, [*knots, seg.t_end])
+        self._g_cmd = commanded_g(m, flight, self._t_cmd)
         self._limits = [
             LimitLine(g_limit_max, f"limit {g_limit_max:+.1f} g", "structural"),
             LimitLine(g_limit_min, f"limit {g_limit_min:+.1f} g", "structural"),

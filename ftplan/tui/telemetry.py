@@ -16,6 +16,7 @@ _STATE_STYLE = {
     "lost": "bold red",
     "waiting": "bold yellow",
     "error": "bold white on red",
+    "offline": "bold reverse",
 }
 
 
@@ -23,7 +24,7 @@ _STATE_STYLE = {
 class LinkView:
     """What the strip shows; decoupled from the listener so snapshots can freeze it."""
 
-    state: str  # receiving | stale | lost | waiting | error
+    state: str  # receiving | stale | lost | waiting | error | offline
     endpoint: str  # e.g. "udp 0.0.0.0:49003"
     packets_per_s: float = 0.0
     drops: Mapping[str, int] = field(default_factory=dict)

@@ -1,0 +1,6 @@
+policy: mcts
+seed: 7
+source: sim
+aircraft: F-16
+created: '2026-12-12T13:32:29Z'
+ftplan_version: 0.1.0

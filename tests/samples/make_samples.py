@@ -1,0 +1,64 @@
+"""Regenerate the sample sortie folders the cockpit's snapshot and Pilot tests start from.
+
+Run by hand from the repository root (it flies the JSBSim stand-in over loopback UDP through
+the real workflow, ~1 minute) and commit the result:
+
+    python tests/samples/make_samples.py
+
+  fresh/     a new sortie (mcts): its first baseline card is written, nothing flown
+  recorded/  the first baseline card flown on the stand-in, not yet updated (phase update)
+  planned/   three baselines flown and updated, fit-baseline done, the first MCTS plan made:
+             the first planned card waits to be flown (phase fly)
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent.parent))
+
+from ftplan import workflow  # noqa: E402
+from ftplan.config import load_settings  # noqa: E402
+from ftplan.sortie import Phase, Sortie  # noqa: E402
+
+SEED = 7
+
+
+def _new(name: str) -> Sortie:
+    path = HERE / name
+    shutil.rmtree(path, ignore_errors=True)
+    return Sortie.create(path, "mcts", load_settings(), seed=SEED, source="sim")
+
+
+def _fly_next(sortie: Sortie) -> None:
+    standin = workflow.make_standin(sortie)
+    workflow.fly_on_standin(sortie, standin)
+
+
+def main() -> int:
+    t0 = time.perf_counter()
+    fresh = _new("fresh")
+    workflow.next_card(fresh)
+
+    recorded = _new("recorded")
+    _fly_next(recorded)
+    assert recorded.phase is Phase.UPDATE
+
+    planned = _new("planned")
+    for _ in range(planned.n_baseline):
+        _fly_next(planned)
+        workflow.update(planned)
+    workflow.fit_baseline(planned)
+    workflow.plan(planned)
+    assert planned.phase is Phase.FLY
+    size = sum(p.stat().st_size for p in HERE.rglob("*") if p.is_file())
+    print(f"samples written in {time.perf_counter() - t0:.1f} s, {size / 1e6:.2f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,33 @@
+index: 1
+kind: baseline
+label: M0.50  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 77
+duration_s: 15.200000524520874
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.049732430814025494
+nz_max_error_g: 0.12528722286224436
+align_lag_s: 0.10000000000000098
+nz_peak_g: 2.0017473697662354
+nz_min_g: -1.0820155143737793
+mach_target: 0.5
+mach_mean: 0.5019722724115694
+mach_max_dev: 0.029638469219207764
+fuel_start_lb: 4998.1513671875
+fuel_end_lb: 4989.498046875
+fuel_burned_lb: 8.6533203125
+fuel_since_previous_lb: null
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

@@ -1,0 +1,33 @@
+index: 2
+kind: baseline
+label: M0.70  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.7
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 78
+duration_s: 15.399999618530273
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.0946527362173731
+nz_max_error_g: 0.24377195835113508
+align_lag_s: 0.15000000000000102
+nz_peak_g: 1.9900888204574585
+nz_min_g: -1.1385135650634766
+mach_target: 0.7
+mach_mean: 0.6923245130441128
+mach_max_dev: 0.014176678657531694
+fuel_start_lb: 4935.986328125
+fuel_end_lb: 4927.3271484375
+fuel_burned_lb: 8.6591796875
+fuel_since_previous_lb: 62.1708984375
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

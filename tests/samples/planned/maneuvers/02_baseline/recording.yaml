@@ -1,0 +1,11 @@
+index: 2
+kind: baseline
+maneuver_id: M0.70_up0.5_dn0.5_pk2_mn-1
+source: sim
+frames: 78
+duration_s: 15.399999618530273
+started: '2026-12-12T13:32:31Z'
+ended: '2026-12-12T13:32:31Z'
+reason: complete
+path: /work/main/tests/samples/planned/maneuvers/02_baseline/telemetry.csv
+problems: []

@@ -1,0 +1,33 @@
+index: 3
+kind: baseline
+label: M0.90  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.9
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 76
+duration_s: 15.0
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.05943945854218898
+nz_max_error_g: 0.13313465118408163
+align_lag_s: -0.0999999999999992
+nz_peak_g: 1.9593948125839233
+nz_min_g: -0.9829319715499878
+mach_target: 0.9
+mach_mean: 0.902093702240994
+mach_max_dev: 0.0028376340866088645
+fuel_start_lb: 4850.64013671875
+fuel_end_lb: 4832.4931640625
+fuel_burned_lb: 18.14697265625
+fuel_since_previous_lb: 94.833984375
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

@@ -1,0 +1,11 @@
+index: 3
+kind: baseline
+maneuver_id: M0.90_up0.5_dn0.5_pk2_mn-1
+source: sim
+frames: 76
+duration_s: 15.0
+started: '2026-12-12T13:32:31Z'
+ended: '2026-12-12T13:32:32Z'
+reason: complete
+path: /work/main/tests/samples/planned/maneuvers/03_baseline/telemetry.csv
+problems: []

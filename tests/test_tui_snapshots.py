@@ -1,0 +1,113 @@
+"""SVG snapshots of the cockpit's screens, made from the sample sortie folders in tests/samples.
+
+Deterministic by construction: the app runs offline (no listener, no stand-in), the clock
+behind the elapsed time is frozen, and live data comes from a committed telemetry file.
+Regenerate with `python -m pytest tests/test_tui_snapshots.py --snapshot-update` and look at
+the SVGs before committing them.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from ftplan import workflow
+from ftplan.debrief import Debrief
+from ftplan.sortie import read_mapping
+from ftplan.telemetry.recorder import read_telemetry
+from ftplan.tui.app import CockpitApp
+from ftplan.tui.debrief import DebriefScreen
+from ftplan.tui.planning import PlanningScreen, StepState, StepView, fit_detail, update_detail
+
+SAMPLES = Path(__file__).parent / "samples"
+
+
+class FrozenClock:
+    def __init__(self, t: float = 100.0) -> None:
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _copy(name: str, tmp_path: Path) -> Path:
+    src = SAMPLES / name
+    if not src.exists():
+        pytest.skip(f"tests/samples/{name} missing: run tests/samples/make_samples.py")
+    dst = tmp_path / name  # same folder name: the title shows it
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_card_baseline_80x24(snap_compare, tmp_path):
+    app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(80, 24))
+
+
+def test_card_planned_with_rationale_120x32(snap_compare, tmp_path):
+    app = CockpitApp(_copy("planned", tmp_path), live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(120, 32))
+
+
+def test_recording_with_live_nz(snap_compare, tmp_path):
+    clock = FrozenClock()
+    app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=clock)
+    tel = read_telemetry(SAMPLES / "recorded" / "maneuvers" / "01_baseline" / "telemetry.csv")
+    names = list(tel.columns)
+    rows = [{k: float(tel.columns[k][i]) for k in names} for i in range(45)]
+
+    async def run_before(pilot) -> None:
+        await pilot.press("r")
+        for row in rows:  # what the listener thread would hand the tap
+            app.tap.on_frame(row)
+        clock.t += 9.0
+        app._tick()
+        await pilot.pause()
+
+    assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+
+
+def test_debrief_of_a_recorded_baseline(snap_compare, tmp_path):
+    app = CockpitApp(_copy("recorded", tmp_path), live=False, clock=FrozenClock())
+
+    async def run_before(pilot) -> None:
+        app.card = workflow.next_card(app.sortie)  # the card awaiting update
+        app.push_screen(app._debrief_screen())
+        await pilot.pause()
+        assert isinstance(app.screen, DebriefScreen)
+
+    assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+
+
+def test_planning_progress(snap_compare, tmp_path):
+    """The update-and-plan screen frozen half-way through an MCTS budget."""
+    app = CockpitApp(_copy("planned", tmp_path), live=False, clock=FrozenClock())
+
+    async def run_before(pilot) -> None:
+        sortie = app.sortie
+        slot = sortie.slots()[2]
+        deb = Debrief.from_dict(sortie.read_debrief(slot), slot.debrief_path)
+        fit = read_mapping(sortie.model_dir / "fit.yaml")
+        screen = PlanningScreen(sortie, run=False)
+        app.push_screen(screen)
+        await pilot.pause()
+        screen.set_step(0, StepView("update", StepState.DONE, update_detail(deb)))
+        screen.set_step(1, StepView("fit-baseline", StepState.DONE, fit_detail(_Obj(fit))))
+        screen.set_step(2, StepView("plan", StepState.RUNNING, "policy mcts"))
+        budget = sortie.settings.mcts.simulations_per_action * 136
+        screen.set_progress(budget // 2, budget)
+        await pilot.pause()
+
+    assert snap_compare(app, terminal_size=(80, 24), run_before=run_before)
+
+
+def test_help_screen(snap_compare, tmp_path):
+    app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=FrozenClock())
+    assert snap_compare(app, press=["question_mark"], terminal_size=(100, 36))
+
+
+class _Obj:
+    def __init__(self, d: dict) -> None:
+        self.__dict__.update(d)
