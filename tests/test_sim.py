@@ -12,8 +12,8 @@ import pytest
 from ftplan.config import Settings
 from ftplan.errors import ConfigError
 from ftplan.maneuvers import Maneuver, duration_s
-from ftplan.sim import StandIn, XPlaneSender, load_sim_config, serve, true_cm
-from ftplan.sim.f16 import F16, PINNED_CG_IN, PitchSchedule
+from ftplan.sim import StandIn, XPlaneSender, load_sim_config, serve, trimtable, true_cm
+from ftplan.sim.f16 import F16, PINNED_CG_IN, PitchSchedule, live_pullup_trim
 from ftplan.sim.pilot import Execution, draw_execution
 from ftplan.sim.simconfig import DEFAULT_SIM_CONFIG, ExecutionNoise
 from ftplan.sim.truth import STATE_COLUMNS
@@ -114,7 +114,34 @@ def test_realtime_pacing(settings: Settings):
     assert batch < paced
 
 
+def test_default_flying_prints_nothing(settings: Settings, capfd):
+    """JSBSim's pull-up trimmer writes to fd 1; the shipped table keeps the cockpit clean."""
+    s = StandIn(settings, load_sim_config().perfect_pilot(), mach=0.7)
+    assert s.feasible(CARD_M07)[0]
+    s.hold(0.4)
+    out, _ = capfd.readouterr()
+    assert out == ""
+
+
 # ----------------------------------------------------------------------------- flying
+
+
+@pytest.mark.slow
+def test_trim_table_matches_live_trims():
+    from ftplan.sim import _trim_table as table
+
+    keys = sorted(table.TRIMS)[::41]
+    assert len(keys) >= 10
+    for mach, fuel, nz in keys:
+        live = live_pullup_trim(mach, table.ALTITUDE_FT, fuel, nz)
+        tabled = table.TRIMS[(mach, fuel, nz)]
+        if tabled is None:
+            assert live is None, (mach, fuel, nz)
+        else:
+            assert live is not None, (mach, fuel, nz)
+            assert (live.stick, live.throttle, live.alpha_rad) == pytest.approx(tabled, abs=1e-9)
+    assert all(table.TRIMS[(0.5, f, 4.0)] is None for f in trimtable.FUELS)  # facts.md: no 4 g
+    assert table.TRIMS[(0.7, 5000.0, 4.0)] is not None
 
 
 @pytest.mark.slow

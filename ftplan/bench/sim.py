@@ -2,9 +2,10 @@
 
 Batch mode (realtime=None): the pilot flies each card's transition and porpoise while every
 5 Hz frame goes out as an X-Plane DATA packet through XPlaneSender to a loopback UDP socket
-drained by a thread. The card list is flown twice on one aircraft: the first pass computes
-and caches the pull-up trim schedules (`cold_realtime_factor`), the second is the steady
-state a campaign sees (`realtime_factor`: simulated seconds per wall second). Target >= 100x.
+drained by a thread. The card list is flown twice on one aircraft: the first pass builds the
+pilot's feed-forward schedules (from the shipped trim table, live trims off it) and caches
+them (`cold_realtime_factor`); the second is the steady state a campaign sees
+(`realtime_factor`: simulated seconds per wall second). Target >= 100x.
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             if not args.json:
                 print(
                     f"{m.id:<28} {sim:6.1f} s simulated in {wall:6.3f} s wall = "
-                    f"{sim / wall:6.0f}x" + ("  (cold: computing trims)" if i < len(cards) else "")
+                    f"{sim / wall:6.0f}x" + ("  (first pass)" if i < len(cards) else "")
                 )
         sent = sender.sent
     sink.close()
@@ -125,8 +126,8 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(result))
     else:
         print(
-            f"{result['realtime_factor']:.0f}x real time (target {TARGET:.0f}x; cold pass with "
-            f"trims {result['cold_realtime_factor']:.0f}x); {result['mean_wall_s_per_card']:.2f} s "
+            f"{result['realtime_factor']:.0f}x real time (target {TARGET:.0f}x; first pass "
+            f"{result['cold_realtime_factor']:.0f}x); {result['mean_wall_s_per_card']:.2f} s "
             f"wall per card; {sent} packets sent, {sink.received} received"
         )
     return 0

@@ -86,13 +86,15 @@ def quiet() -> Iterator[None]:
         os.close(devnull)
 
 
+jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim-wide: no banner, no load report on stdout
+
+
 def new_exec() -> jsbsim.FGFDMExec:
     """A freshly loaded F-16 (5 ms)."""
-    with quiet():
-        fdm = jsbsim.FGFDMExec(None)
-        fdm.set_debug_level(0)
-        if not fdm.load_model(MODEL):
-            raise SimError(f"JSBSim could not load aircraft {MODEL!r}")
+    fdm = jsbsim.FGFDMExec(None)
+    fdm.set_debug_level(0)
+    if not fdm.load_model(MODEL):
+        raise SimError(f"JSBSim could not load aircraft {MODEL!r}")
     return fdm
 
 
@@ -146,8 +148,7 @@ def initial_conditions(
     fdm["gear/gear-cmd-norm"] = 0.0
     fdm["gear/gear-pos-norm"] = 0.0
     fdm["fcs/speedbrake-cmd-norm"] = 0.0
-    with quiet():
-        fdm.run_ic()
+    fdm.run_ic()
 
 
 @dataclass(frozen=True)
@@ -161,11 +162,12 @@ class TrimPoint:
 
 
 def _trim(fdm: jsbsim.FGFDMExec, nz_g: float) -> bool:
+    """1 = steady level (silent), 3 = steady pull-up at ic/targetNlf (prints to stdout)."""
     fdm["ic/targetNlf"] = nz_g
+    level = abs(nz_g - 1.0) < 1e-9
     try:
-        with quiet():
-            # 1 = steady level, 3 = steady pull-up at ic/targetNlf
-            fdm["simulation/do_simple_trim"] = 1 if abs(nz_g - 1.0) < 1e-9 else 3
+        with contextlib.nullcontext() if level else quiet():
+            fdm["simulation/do_simple_trim"] = 1 if level else 3
     except jsbsim.TrimFailureError:
         return False
     return True
@@ -175,8 +177,21 @@ def pitch_command(fdm: jsbsim.FGFDMExec) -> float:
     return float(fdm["fcs/elevator-cmd-norm"] + fdm["fcs/pitch-trim-cmd-norm"])
 
 
-@functools.lru_cache(maxsize=512)
+@functools.lru_cache(maxsize=1024)
 def pullup_trim(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) -> TrimPoint | None:
+    """Steady pull-up trim, None if it fails: from the shipped table where it covers the point
+    (ftplan.sim.trimtable: no stdout chatter), else trimmed live."""
+    from ftplan.sim.trimtable import lookup
+
+    tabled = lookup(mach, altitude_ft, fuel_lb, nz_g)
+    if tabled is not False:
+        return tabled
+    return live_pullup_trim(mach, altitude_ft, fuel_lb, nz_g)
+
+
+def live_pullup_trim(
+    mach: float, altitude_ft: float, fuel_lb: float, nz_g: float
+) -> TrimPoint | None:
     """Steady pull-up trim on a fresh model (a failed trim corrupts the model); None if it fails."""
     fdm = new_exec()
     initial_conditions(fdm, altitude_ft, mach, fuel_lb)

@@ -20,7 +20,7 @@ import jsbsim
 import numpy as np
 
 from ftplan.config import Settings
-from ftplan.sim.f16 import initial_conditions, new_exec, quiet
+from ftplan.sim.f16 import initial_conditions, new_exec
 
 STATE_COLUMNS = (
     "mach",
@@ -59,11 +59,10 @@ class CmOracle:
         """JSBSim's own density vs altitude, so the altitude inversion matches its atmosphere."""
         h = np.arange(-2000.0, 60001.0, 250.0)
         rho = np.empty_like(h)
-        with quiet():
-            for i, hi in enumerate(h):
-                self.fdm["ic/h-sl-ft"] = hi
-                self.fdm.run_ic()
-                rho[i] = self.fdm["atmosphere/rho-slugs_ft3"]
+        for i, hi in enumerate(h):
+            self.fdm["ic/h-sl-ft"] = hi
+            self.fdm.run_ic()
+            rho[i] = self.fdm["atmosphere/rho-slugs_ft3"]
         return h[::-1], rho[::-1]  # increasing density for np.interp
 
     def altitude_ft(self, rho_slugft3: float) -> float:
@@ -96,5 +95,4 @@ def true_cm(states: np.ndarray, settings: Settings) -> np.ndarray:
     if x.shape[1] != len(STATE_COLUMNS):
         raise ValueError(f"states must be (n, 8) {STATE_COLUMNS}, got shape {x.shape}")
     oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft)
-    with quiet():
-        return np.array([oracle.cm(row) for row in x])
+    return np.array([oracle.cm(row) for row in x])
