@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -253,3 +257,31 @@ def test_serve_flies_cards_and_stops(settings: Settings):
     assert any("porpoise" in e for e in events)
     assert "stopped" in events[-1]
     assert len(frames) > duration_s(CARD_M07, settings.flight) * 5
+
+
+@pytest.mark.slow
+def test_serve_process_stops_cleanly_on_sigterm():
+    """`ftplan sim` as a process: streams in real time, exits 0 on SIGTERM, says so."""
+    with Listener("127.0.0.1", 0) as lis:
+        code = (
+            f"from ftplan.sim import serve; serve([], port={lis.port}, realtime=1.0, lead_in_s=0.4)"
+        )
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code],
+            cwd=Path(__file__).resolve().parents[1],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            deadline = time.monotonic() + 30.0
+            while lis.link().frames < 3 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert lis.link().frames >= 3
+            proc.send_signal(signal.SIGTERM)
+            out, err = proc.communicate(timeout=15)
+        finally:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "holding level flight" in out and "stand-in stopped" in out
+    assert "Traceback" not in err
