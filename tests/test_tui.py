@@ -411,7 +411,7 @@ def test_baseline_flown_on_the_standin_over_udp(tmp_path, settings):
     async def run() -> None:
         app = CockpitApp(d, source="sim", host="127.0.0.1", port=0, speed=25.0)
         async with app.run_test(size=(100, 30)) as pilot:
-            await _until(pilot, lambda: "on condition" in app.sim_note, timeout=60)
+            await _until(pilot, lambda: app.sim_ready, timeout=60)
             assert app.link_view().state == "receiving"
             await pilot.press("r")
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen), timeout=60)
@@ -446,7 +446,7 @@ def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings
         async with app.run_test(size=(100, 30)) as pilot:
             await pilot.pause()
             assert "PLANNED 1/" in _card_text(app)
-            await _until(pilot, lambda: "on condition" in app.sim_note, timeout=60)
+            await _until(pilot, lambda: app.sim_ready, timeout=60)
             await pilot.press("r")
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen), timeout=60)
             await pilot.press("a")

@@ -94,6 +94,7 @@ class CockpitApp(App[int]):
         self.last_summary: Any = None
         self.sim: Any = None  # StandInSource with --source sim
         self.sim_note = ""
+        self.sim_ready = False  # the stand-in is on the card's start condition
         self._sim_expect: tuple[int, float] | None = None  # (datagrams sent, deadline)
         self.link_error = ""
         self._drops_at_start: dict[str, int] = {}
@@ -160,7 +161,7 @@ class CockpitApp(App[int]):
             lambda: factory(sortie), "127.0.0.1", self.listener.port, self.speed, self._sim_event
         )
         self.sim.start()
-        self.sim_note = "stand-in starting"
+        self.sim_note = "sim: starting"
 
     # ------------------------------------------------------------------ card
 
@@ -205,7 +206,8 @@ class CockpitApp(App[int]):
             plot.set_card(card.maneuver, s.flight, lim.max, lim.min)
             if self.sim is not None:
                 self.sim.prepare(card.maneuver)
-                self.sim_note = "stand-in transitioning to the card"
+                self.sim_ready = False
+                self.sim_note = "sim: transitioning"
         self.rec_state = RecState.IDLE
         self.refresh_bindings()
 
@@ -222,7 +224,8 @@ class CockpitApp(App[int]):
     def action_record(self) -> None:
         if self.card is None or self.tap.active or self.sortie is None:
             return
-        if self.sim is not None and self.sim.flying:
+        if self.sim is not None and (self.sim.flying or not self.sim_ready):
+            self.notify("the stand-in is not on condition yet", severity="warning")
             return
         from ftplan import workflow
 
@@ -241,7 +244,8 @@ class CockpitApp(App[int]):
         self.rec_elapsed = 0.0
         if self.sim is not None:
             self.sim.fly(self.card.maneuver)
-            self.sim_note = "stand-in flying the card"
+            self.sim_ready = False
+            self.sim_note = "sim: flying the card"
         self.refresh_bindings()
         self._tick()
 
@@ -339,14 +343,13 @@ class CockpitApp(App[int]):
 
     def _on_sim_event(self, kind: str, payload: Any) -> None:
         if kind == "ready":
+            self.sim_ready = True
             ok = getattr(payload, "converged", True)
-            self.sim_note = (
-                "stand-in on condition: press r" if ok else f"stand-in: {payload.reason}"
-            )
+            self.sim_note = "sim: on condition" if ok else f"sim: {payload.reason}"
         elif kind == "flown":
             result, sent = payload
             problems = getattr(result, "problems", ())
-            self.sim_note = "card flown" + (f" ({'; '.join(problems)})" if problems else "")
+            self.sim_note = "sim: card flown" + (f" ({'; '.join(problems)})" if problems else "")
             if self.tap.active:
                 # Stop once every datagram sent has arrived (or after a second: UDP may drop).
                 self._sim_expect = (sent, self.clock() + 1.0)
@@ -412,7 +415,7 @@ class CockpitApp(App[int]):
         endpoint = f"udp {self.host}:{link.port}"
         note = self.sim_note
         if link.state == "waiting" and self.source == "xplane":
-            note = "no packets yet: set X-Plane's data output to this host and port"
+            note = "no data yet: check X-Plane's Data Output IP/port"
         state = "lost" if link.state == "stopped" else link.state
         return LinkView(
             state, endpoint, link.packets_per_s, dict(link.drops), link.last_frame, note

@@ -168,6 +168,7 @@ class PlanningScreen(Screen[Card | None]):
         yield Footer()
 
     def on_mount(self) -> None:
+        self._show_progress(False)  # until the planner runs (baseline cards need none)
         if self._run:
             self.run_worker(self._advance, thread=True, exclusive=True, group="plan")
 
@@ -199,11 +200,18 @@ class PlanningScreen(Screen[Card | None]):
 
     # ---- UI side
 
+    def _show_progress(self, on: bool) -> None:
+        self.query_one("#plan-progress-label", Static).display = on
+        self.query_one("#plan-progress", ProgressBar).display = on
+
     def set_step(self, i: int, view: StepView) -> None:
         self.steps[i] = view
+        if i == 2 and view.state is StepState.RUNNING:
+            self._show_progress(True)
         self.query_one("#plan-steps", Static).update(steps_renderable(self.steps))
 
     def set_progress(self, done: int, total: int) -> None:
+        self._show_progress(True)
         bar = self.query_one("#plan-progress", ProgressBar)
         bar.update(total=max(total, 1), progress=done)
         self.query_one("#plan-progress-label", Static).update(

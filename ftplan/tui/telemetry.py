@@ -53,8 +53,6 @@ def link_renderable(view: LinkView) -> RenderableType:
     else:
         top.append("dropped 0")
     top.append(f"  {view.endpoint}", style="dim")
-    if view.note:
-        top.append(f"  {view.note}", style="italic")
 
     f = view.frame
     values = Text(no_wrap=True, overflow="ellipsis")
@@ -67,6 +65,8 @@ def link_renderable(view: LinkView) -> RenderableType:
     ):
         values.append(f"{label} ", style="bold")
         values.append(f"{text}   ")
+    if view.note:
+        values.append(view.note, style="italic")
     return Group(top, values)
 
 
