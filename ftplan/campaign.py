@@ -12,11 +12,13 @@ Dask cluster's `distributed.Client(...).get_executor()` passed as `executor=`.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import json
+import multiprocessing as mp
 import os
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,25 @@ from ftplan.errors import FtplanError, SortieError
 from ftplan.sortie import POLICIES, Phase, Sortie, atomic_write_text
 
 CampaignProgress = Callable[[int, int, str], None]
+
+# One BLAS thread per worker: the workers already fill the cores, and a multithreaded BLAS on
+# the GP's small matrices under that load made one hyperparameter fit ~30x slower (measured).
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def _child_env(env: dict[str, str]) -> Iterator[None]:
+    """Environment that spawned worker processes inherit (restored afterwards)."""
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def parse_policies(text: str) -> list[str]:
@@ -144,10 +165,16 @@ def run_campaign(
     jobs = jobs_for(out, policies, runs, seed, config, planner_maneuvers)
     result = CampaignResult(out)
     own = executor is None
-    if own:
-        n = workers or os.cpu_count() or 1
-        executor = cf.ProcessPoolExecutor(max_workers=min(n, len(jobs)))
-    try:
+    with contextlib.ExitStack() as stack:
+        if own:
+            n = workers or os.cpu_count() or 1
+            # spawn, not fork: fresh interpreters read SINGLE_THREAD_ENV before numpy loads
+            stack.enter_context(_child_env(SINGLE_THREAD_ENV))
+            executor = stack.enter_context(
+                cf.ProcessPoolExecutor(
+                    max_workers=min(n, len(jobs)), mp_context=mp.get_context("spawn")
+                )
+            )
         futures = [executor.submit(_run_job, j) for j in jobs]
         for done, fut in enumerate(cf.as_completed(futures), start=1):
             path, problem = fut.result()
@@ -157,8 +184,5 @@ def run_campaign(
                 result.failures.append((Path(path).name, problem))
             if progress is not None:
                 progress(done, len(jobs), Path(path).name)
-    finally:
-        if own:
-            executor.shutdown(wait=True, cancel_futures=True)
     result.sortie_dirs.sort()
     return result

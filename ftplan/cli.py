@@ -204,7 +204,13 @@ def fly(
     src = source or sortie.source
     if src not in ("xplane", "sim"):
         raise SortieError(f"--source: {src!r} is not one of xplane, sim")
-    if sortie.phase is not Phase.UPDATE or not force:
+    if sortie.phase is Phase.UPDATE and not force:
+        raise SortieError(
+            f"{sortie.path}: card {len(sortie.slots()):02d} is already recorded; run "
+            f"`ftplan update {sortie.path}`, or `ftplan fly {sortie.path} --force` to move the "
+            "recording aside and fly it again"
+        )
+    if sortie.phase is not Phase.UPDATE:
         sortie.require_phase("fly", Phase.FLY)
     if not no_tui:
         from ftplan.tui.app import run_cockpit
@@ -463,6 +469,8 @@ def campaign(
 
         def progress(done: int, total: int, name: str) -> None:
             st.update(f"flying sorties: {done}/{total} done (last: {name})")
+            if not err.is_terminal:  # a log gets one line per finished sortie
+                typer.echo(f"{time.monotonic() - t0:6.0f} s  {done}/{total}  {name}", err=True)
 
         result = run_campaign(
             out_dir,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -91,3 +92,50 @@ def test_welch_reproduces_paper_mcts_vs_greedy():
 def test_welch_undefined_cases_are_nan():
     assert math.isnan(welch_greater([1.0], [0.0, 1.0]).p)
     assert math.isnan(welch_greater([1.0, 1.0], [0.0, 0.0]).p)
+
+
+def _fake(policy: str, i: int, du: list[float], fuel: list[float]) -> SortieMetrics:
+    u, cur = [], 1.0
+    for d in du:
+        cur -= d
+        u.append(cur)
+    return SortieMetrics(
+        name=f"{policy}-{i}",
+        policy=policy,
+        source="xplane",  # no truth: RMSE stays None
+        u0=1.0,
+        u=tuple(u),
+        fuel=tuple(fuel),
+        labels=tuple("c" for _ in du),
+        tracking_rms_g=tuple(0.05 for _ in du),
+        true_rmse=tuple(None for _ in range(len(du) + 1)),
+    )
+
+
+def test_summary_json_structure_and_welch_pairs(tmp_path):
+    from ftplan.report import cumulative_ascii, summarize, write_figures
+
+    ms = [_fake("mcts", i, [0.1 + 0.01 * i, 0.05], [100.0, 90.0 + i]) for i in range(3)]
+    ms += [_fake("fixed", i, [0.05, 0.02 + 0.01 * i], [300.0, 200.0 + 5 * i]) for i in range(3)]
+    s = summarize(ms)
+    assert set(s) >= {"policies", "welch", "sorties"}
+    row = s["policies"]["mcts"]
+    for k in ("n", "dU_tot_mean", "dU_tot_sd", "dU_per_fuel_mean", "dU_per_fuel_sd", "fuel_mean",
+              "fuel_sd", "true_rmse_mean"):  # fmt: skip
+        assert k in row
+    tots = [0.15, 0.16, 0.17]
+    assert row["n"] == 3 and row["dU_tot_mean"] == pytest.approx(np.mean(tots))
+    assert row["dU_tot_sd"] == pytest.approx(np.std(tots, ddof=1))
+    assert row["true_rmse_mean"] is None  # X-Plane sorties: no truth
+    assert row["cum_dU_mean"] == pytest.approx([0.11, 0.16])
+    pairs = {(w["a"], w["b"], w["metric"]) for w in s["welch"]}
+    assert ("mcts", "fixed", "dU_per_fuel") in pairs and ("fixed", "mcts", "dU_per_fuel") in pairs
+    w = next(w for w in s["welch"] if (w["a"], w["b"], w["metric"]) == ("mcts", "fixed", "dU_tot"))
+    ref = stats.ttest_ind(tots, [0.07, 0.08, 0.09], equal_var=False, alternative="greater")
+    assert w["p"] == pytest.approx(ref.pvalue)
+    json.dumps(s, allow_nan=False)  # strictly JSON: no NaN
+    art = cumulative_ascii(s)
+    assert "M = MCTS-wIVR" in art and "F = Fixed card" in art
+    paths = write_figures(s, tmp_path / "fig")
+    assert [p.suffix for p in paths] == [".png", ".svg"]
+    assert paths[0].read_bytes()[:4] == b"\x89PNG" and b"<svg" in paths[1].read_bytes()[:500]

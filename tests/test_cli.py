@@ -1,0 +1,150 @@
+"""The CLI through typer.testing.CliRunner: user errors are one line and a non-zero exit."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from ftplan.cli import app
+
+runner = CliRunner()
+
+
+def _run(*args: str):
+    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
+
+
+def _assert_one_line_error(result, *needles: str) -> None:
+    assert result.exit_code != 0
+    err = result.stderr.strip()
+    assert err.startswith("ftplan: error:") and "\n" not in err, err
+    assert "Traceback" not in result.output + result.stderr
+    for n in needles:
+        assert n in err, err
+
+
+def test_help_lists_the_cycle():
+    r = _run("--help")
+    assert r.exit_code == 0
+    for cmd in ("new", "fly", "fit-baseline", "update", "plan", "report", "campaign", "status"):
+        assert cmd in r.stdout
+    r = _run("campaign", "--help")
+    assert "get_executor" in r.stdout  # how to point it at a cluster
+
+
+def test_new_status_json(tmp_path):
+    r = _run("new", tmp_path / "s", "--policy", "fixed", "--seed", "4", "--json")
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    assert data["policy"] == "fixed" and data["next_card"]["kind"] == "baseline"
+    r = _run("status", tmp_path / "s", "--json")
+    st = json.loads(r.stdout)
+    assert st["phase"] == "fly" and st["next_command"].startswith("ftplan fly")
+    r = _run("status", tmp_path / "s")
+    assert "next: ftplan fly" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("command", "needle"),
+    [
+        ("plan", "run `ftplan fly"),
+        ("update", "run `ftplan fly"),
+        ("fit-baseline", "run `ftplan fly"),
+    ],
+)
+def test_wrong_phase_is_one_line(tmp_path, command, needle):
+    _run("new", tmp_path / "s")
+    before = sorted(p.name for p in (tmp_path / "s").rglob("*"))
+    r = _run(command, tmp_path / "s")
+    _assert_one_line_error(r, "phase is 'fly'", needle)
+    after = sorted(p.name for p in (tmp_path / "s").rglob("*"))
+    assert before == after
+
+
+def test_bad_arguments(tmp_path):
+    _assert_one_line_error(_run("new", tmp_path / "s", "--policy", "random"), "unknown policy")
+    _run("new", tmp_path / "s")
+    _assert_one_line_error(_run("new", tmp_path / "s"), "already exists")
+    _assert_one_line_error(
+        _run("fly", tmp_path / "s", "--source", "fs2020", "--no-tui"), "--source"
+    )
+    _assert_one_line_error(_run("status", tmp_path / "nope"), "no such sortie")
+    _assert_one_line_error(_run("report", tmp_path / "s"), "no metrics before fit-baseline")
+    _assert_one_line_error(
+        _run("campaign", tmp_path / "c", "--policies", "mcts,bogus", "--runs", "1"), "bogus"
+    )
+    r = _run("campaign", tmp_path / "c", "--runs", "0")  # Typer's own range check
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    _assert_one_line_error(_run("new", tmp_path / "t", "--config", tmp_path / "no.yaml"), "no.yaml")
+
+
+def test_corrupt_files_are_one_line(tmp_path):
+    _run("new", tmp_path / "s")
+    (tmp_path / "s" / "sortie.yaml").write_text("policy: [\n")
+    _assert_one_line_error(_run("status", tmp_path / "s"), "sortie.yaml", "not valid YAML")
+    _run("new", tmp_path / "t")
+    card = tmp_path / "t" / "maneuvers" / "01_baseline" / "card.yaml"
+    card.write_text(card.read_text().replace("g_peak: 2.0", "g_peak: lots"))
+    _assert_one_line_error(_run("status", tmp_path / "t"), "card.yaml", "g_peak")
+    _run("new", tmp_path / "u")
+    (tmp_path / "u" / "events.jsonl").write_text("{oops\n")
+    _assert_one_line_error(_run("fly", tmp_path / "u", "--no-tui"), "events.jsonl", "line 1")
+
+
+def test_busy_port_is_one_line(tmp_path):
+    import socket
+
+    _run("new", tmp_path / "s")
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    try:
+        port = s.getsockname()[1]
+        r = _run("fly", tmp_path / "s", "--no-tui", "--host", "127.0.0.1", "--port", port)
+        _assert_one_line_error(r, "already in use")
+    finally:
+        s.close()
+    assert not (tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv").exists()
+
+
+def test_headless_xplane_recording_over_udp(tmp_path):
+    """fly --no-tui --source xplane records what arrives, stops after --duration."""
+    import socket
+    import threading
+    import time
+
+    from ftplan.telemetry.channels import empty_frame
+    from ftplan.telemetry.xplane import default_config, encode_frame
+
+    _run("new", tmp_path / "s")
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()
+    stop = threading.Event()
+    cfg = default_config()
+
+    def xplane() -> None:
+        tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        f = empty_frame()
+        f.update(mach=0.5, nz_g=1.0, alt_ft=15000.0, fuel_lb=5000.0, qbar_psf=200.0)
+        while not stop.is_set():
+            tx.sendto(encode_frame(f, cfg), ("127.0.0.1", port))
+            time.sleep(0.05)
+        tx.close()
+
+    th = threading.Thread(target=xplane, daemon=True)
+    th.start()
+    try:
+        r = _run("fly", tmp_path / "s", "--no-tui", "--host", "127.0.0.1", "--port", port,
+                 "--duration", "1.5")  # fmt: skip
+    finally:
+        stop.set()
+        th.join()
+    assert r.exit_code == 0, r.output + r.stderr
+    csv = tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv"
+    assert csv.exists() and len(csv.read_text().splitlines()) > 5
+    st = json.loads(_run("status", tmp_path / "s", "--json").stdout)
+    assert st["phase"] == "update"
+    _assert_one_line_error(_run("fly", tmp_path / "s", "--no-tui"), "already recorded", "--force")
