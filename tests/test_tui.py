@@ -461,3 +461,115 @@ def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings
             assert "PLANNED 2/" in _card_text(app)
 
     asyncio.run(run())
+
+
+def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, settings):
+    """A folder left at phase update: the cockpit runs the update itself; with force it moves
+    the recording aside instead (the card is flown again, nothing deleted)."""
+    src = SAMPLES / "recorded"
+    if not src.exists():
+        pytest.skip("tests/samples/recorded missing: run tests/samples/make_samples.py")
+    d = tmp_path / "recorded"
+    shutil.copytree(src, d)
+    d2 = tmp_path / "forced"
+    shutil.copytree(src, d2)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            await _until(pilot, lambda: app.screen.finished)
+            assert app.screen.steps[0].state.value == "done"
+            await pilot.press("enter")
+            await pilot.pause()
+            assert "BASELINE 2/3" in _card_text(app)
+
+        app = CockpitApp(d2, host="127.0.0.1", port=0, force=True)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            assert not isinstance(app.screen, PlanningScreen)
+            assert "BASELINE 1/3" in _card_text(app)
+
+    asyncio.run(run())
+    assert Sortie.load(d2).phase is Phase.FLY
+    assert len(list((d2 / "maneuvers" / "01_baseline" / "discarded").glob("telemetry-*.csv"))) == 1
+
+
+def test_a_failing_step_is_one_line_and_loses_nothing(tmp_path, settings, monkeypatch):
+    src = SAMPLES / "recorded"
+    if not src.exists():
+        pytest.skip("tests/samples/recorded missing: run tests/samples/make_samples.py")
+    d = tmp_path / "recorded"
+    shutil.copytree(src, d)
+    from ftplan import workflow
+    from ftplan.errors import SortieError
+
+    def broken_update(sortie):
+        raise SortieError(f"{sortie.path}: telemetry.csv: line 7 is not numeric")
+
+    monkeypatch.setattr(workflow, "update", broken_update)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            screen = app.screen
+            await _until(pilot, lambda: screen.finished)
+            assert "line 7 is not numeric" in screen.failed
+            assert screen.steps[0].state.value == "failed"
+            await pilot.press("enter")
+            await pilot.pause()
+            assert app.card is None and app.rec_state is RecState.IDLE
+
+    asyncio.run(run())
+    assert Sortie.load(d).phase is Phase.UPDATE  # the recording is still there, unprocessed
+
+
+@pytest.mark.slow
+def test_ui_answers_keys_while_the_planner_runs(tmp_path, settings, monkeypatch):
+    """The planner runs in a worker thread: help opens and closes mid-plan, the progress bar
+    moves, and the plan still completes."""
+    src = SAMPLES / "planned"
+    if not src.exists():
+        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
+    d = tmp_path / "planned"
+    shutil.copytree(src, d)
+    sortie = Sortie.load(d)
+    # Back to phase plan: drop the sample's planned card (it is not flown yet).
+    shutil.rmtree(sortie.slot_for(4).path)
+    shutil.rmtree(sortie.plan_dir(4))
+    assert sortie.phase is Phase.PLAN
+    from ftplan import workflow
+
+    real_plan = workflow.plan
+    seen: list[int] = []
+
+    def slow_plan(s, progress=None):
+        def p(done: int, total: int) -> None:
+            seen.append(done)
+            progress(done, total)
+            time.sleep(0.05)  # a slower machine: the search takes a few seconds
+
+        return real_plan(s, progress=p)
+
+    monkeypatch.setattr(workflow, "plan", slow_plan)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            screen = app.screen
+            await _until(pilot, lambda: len(seen) > 5)
+            await pilot.press("question_mark")
+            await _until(pilot, lambda: isinstance(app.screen, HelpScreen), timeout=2)
+            assert not screen.finished  # still planning behind the help screen
+            await pilot.press("escape")
+            bar = screen.query_one("#plan-progress")
+            await _until(pilot, lambda: screen.finished, timeout=60)
+            assert screen.failed is None
+            assert bar.progress == bar.total == max(seen)
+            await pilot.press("enter")
+            await pilot.pause()
+            assert "PLANNED 1/" in _card_text(app)
+
+    asyncio.run(run())

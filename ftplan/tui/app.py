@@ -69,6 +69,7 @@ class CockpitApp(App[int]):
         live: bool = True,
         clock: Callable[[], float] = time.monotonic,
         standin_factory: Callable[[Sortie], Any] | None = None,
+        force: bool = False,
     ) -> None:
         super().__init__()
         if source not in SOURCES:
@@ -83,6 +84,7 @@ class CockpitApp(App[int]):
         self.live = live
         self.clock = clock
         self.standin_factory = standin_factory
+        self.force = force
         self.sortie: Sortie | None = None
         self.card: Card | None = None
         self.tap = RecordingTap()
@@ -123,6 +125,8 @@ class CockpitApp(App[int]):
             f"ftplan cockpit · sortie {self.sortie.name} · policy {self.sortie.policy} · "
             f"source {self.source}"
         )
+        if self.force and self.sortie.phase is Phase.UPDATE:
+            self._discard_pending()
         if self.live:
             self._start_link()
         self.load_card()
@@ -324,6 +328,19 @@ class CockpitApp(App[int]):
             self.notify(str(e), severity="error", timeout=10)
         self.notify("recording moved aside; fly the card again", timeout=5)
         self.load_card()
+
+    def _discard_pending(self) -> None:
+        """--force: the recorded-but-not-updated maneuver is moved aside to fly it again."""
+        from ftplan import workflow
+
+        assert self.sortie is not None
+        slot = self.sortie.slots()[-1]
+        try:
+            moved = workflow.discard_recording(self.sortie, slot)
+        except FtplanError as e:
+            self.notify(str(e), severity="error", timeout=10)
+            return
+        self.notify(f"--force: the last recording was moved to {moved.parent.name}/", timeout=8)
 
     # ------------------------------------------------------------------ update and plan
 
@@ -529,8 +546,14 @@ def run_cockpit(
     port: int = 49003,
     allow_from: Iterable[str] | None = None,
     speed: float = 1.0,
+    force: bool = False,
 ) -> int:
     """Open the cockpit on a sortie folder; returns the process exit code.
+
+    source "xplane" listens for X-Plane DATA packets on host:port; "sim" also flies each card
+    on the JSBSim stand-in (sending to that listener over loopback) at `speed` x real time.
+    force: a recording not yet updated is moved aside (never deleted) so its card is flown
+    again; without it the cockpit offers to update it.
 
     Problems found before the screen opens (no such sortie, port in use) are one line on
     stderr and a non-zero code, never a traceback.
@@ -553,7 +576,9 @@ def run_cockpit(
     except FtplanError as e:
         print(f"ftplan: {e}", file=sys.stderr)
         return e.exit_code
-    app = CockpitApp(sortie_dir, source, host, port, allow_from, speed, listener=listener)
+    app = CockpitApp(
+        sortie_dir, source, host, port, allow_from, speed, listener=listener, force=force
+    )
     try:
         code = app.run()
     finally:
