@@ -99,38 +99,42 @@ def wivr(
     zg = belief.scaled(grid)
     n_eval = zg.shape[0]
 
-    # W = L^-1 K(X, G): the grid's share, reused for every candidate (R&W Alg. 2.1 step 5).
-    w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
     if not trajectories:
-        return np.zeros((0, n_eval)), var_g
+        w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
+        return np.zeros((0, n_eval)), np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0)
 
-    # Union of distinct states over all candidates (exact merge of repeats, see module doc).
+    # Union U of distinct states over all candidates (exact merge of repeats, see module doc).
     scaled = [belief.scaled(np.atleast_2d(t)) for t in trajectories]
-    sizes = [s.shape[0] for s in scaled]
-    if min(sizes) == 0:
+    sizes = np.array([s.shape[0] for s in scaled])
+    if sizes.min() == 0:
         raise NumericalError("a candidate trajectory has no states")
     allz = np.vstack(scaled)
-    keys = np.round(allz / _MERGE_RESOLUTION)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.ravel()
+    first, inverse = _distinct_rows(np.round(allz / _MERGE_RESOLUTION))
     zu = allz[first]
+    u = zu.shape[0]
 
-    # V = L^-1 K(X, U): the one O(n^2 |U|) step, a single triangular solve on BLAS.
-    v = sla.solve_triangular(chol, kern(zt, zu), lower=True, check_finite=False, overwrite_b=True)
+    # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
+    # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
+    wv = sla.solve_triangular(
+        chol, kern(zt, np.vstack([zg, zu])), lower=True, check_finite=False, overwrite_b=True
+    )
+    w, v = wv[:, :n_eval], wv[:, n_eval:]
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
     # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
     # are states, so a candidate's block is a contiguous row gather.
     ct = kern(zu, zg)
     ct -= v.T @ w
-    groups = []
-    start = 0
-    for m in sizes:
-        groups.append(np.unique(inverse[start : start + m], return_counts=True))
-        start += m
+    # Each candidate's distinct states and their multiplicities, in one 1-D unique.
+    owner = np.repeat(np.arange(sizes.size), sizes)
+    pairs, counts = np.unique(owner * u + inverse, return_counts=True)
+    bounds = np.searchsorted(pairs, np.arange(sizes.size + 1) * u)
+    groups = [
+        (pairs[lo:hi] - a * u, counts[lo:hi])
+        for a, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))
+    ]
     # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
     # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
     # else per candidate.
-    u = zu.shape[0]
     s_all = None
     if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
         s_all = kern(zu)
@@ -150,6 +154,25 @@ def wivr(
         dvar[a] = np.einsum("ij,ij->j", t, t)
     np.clip(dvar, 0.0, var_g, out=dvar)
     return dvar, var_g
+
+
+def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, inverse): index of each distinct row's first occurrence, and each row's group.
+
+    A lexsort on the columns then a run-length split: same result as np.unique(axis=0) but
+    several times faster for ~10^4 rows of 8 keys.
+    """
+    order = np.lexsort(keys.T[::-1])
+    srt = keys[order]
+    new = np.empty(order.size, dtype=bool)
+    new[0] = True
+    new[1:] = np.any(srt[1:] != srt[:-1], axis=1)
+    group = np.cumsum(new) - 1
+    inverse = np.empty(order.size, dtype=np.int64)
+    inverse[order] = group
+    first = np.full(int(group[-1]) + 1, order.size, dtype=np.int64)
+    np.minimum.at(first, group, order)
+    return first, inverse
 
 
 def _cholesky(s: np.ndarray, jitter: tuple[float, ...]) -> np.ndarray:
