@@ -16,7 +16,7 @@ import pytest
 from ftplan.config import Settings
 from ftplan.errors import ConfigError
 from ftplan.maneuvers import Maneuver, duration_s
-from ftplan.sim import StandIn, XPlaneSender, load_sim_config, serve, trimtable, true_cm
+from ftplan.sim import SimError, StandIn, XPlaneSender, load_sim_config, serve, trimtable, true_cm
 from ftplan.sim.f16 import F16, PINNED_CG_IN, PitchSchedule, live_pullup_trim
 from ftplan.sim.pilot import Execution, draw_execution
 from ftplan.sim.simconfig import DEFAULT_SIM_CONFIG, ExecutionNoise
@@ -102,6 +102,15 @@ def test_resume_state_and_pinned_cg(settings: Settings):
         a = F16(15000.0, 0.7, fuel)
         assert a["inertia/cg-x-in"] == pytest.approx(PINNED_CG_IN[0], abs=1e-6)
         assert a["inertia/cg-z-in"] == pytest.approx(PINNED_CG_IN[1], abs=1e-6)
+
+
+def test_bad_start_conditions_are_one_line_errors(settings: Settings):
+    with pytest.raises(SimError, match="fuel 9000 lb outside"):
+        StandIn(settings, fuel_lb=9000.0)
+    with pytest.raises(SimError, match="level trim failed at M0.20"):
+        StandIn(settings, mach=0.2)
+    with pytest.raises(SimError, match="realtime"):
+        StandIn(settings, realtime=0.0).hold(0.2)
 
 
 def test_realtime_pacing(settings: Settings):

@@ -17,7 +17,7 @@ import numpy as np
 
 from ftplan.config import Settings
 from ftplan.maneuvers import Maneuver, commanded_g, commanded_g_rate, duration_s
-from ftplan.sim.f16 import F16, SimError, fuel_bucket, pitch_schedule, pullup_trim
+from ftplan.sim.f16 import F16, PitchSchedule, SimError, fuel_bucket, pitch_schedule, pullup_trim
 from ftplan.sim.pilot import Execution, MachBlend, Pilot, draw_execution
 from ftplan.sim.simconfig import SimConfig, load_sim_config
 
@@ -98,8 +98,11 @@ class _Pacer:
 class StandIn:
     """JSBSim F-16 trimmed level at the reference altitude, flown card by card.
 
-    fuel_lb (default settings.flight.initial_fuel_lb, split over the two internal tanks) and
-    mach (default: the first baseline card's) let a sortie resume where it left off.
+    fuel_lb (default settings.flight.initial_fuel_lb = 5,000 lb, split evenly over the two
+    internal tanks, externals empty; CG pinned, see ftplan.sim.f16) and mach (default: the first
+    baseline card's) let a sortie resume where it left off. realtime: None = as fast as
+    possible, 1.0 = real time, 4.0 = four times faster; an attribute, changeable between legs.
+    Raises SimError (one line) if the aircraft cannot be trimmed there.
     """
 
     def __init__(
@@ -127,6 +130,7 @@ class StandIn:
         self._frame_every = max(1, round(1.0 / (settings.flight.sample_rate_hz * self.dt)))
         self._steps = 0
         self._last_sent_t = -math.inf
+        self._sched: PitchSchedule | None = None  # blended feed-forward of the level-flight law
 
     # ------------------------------------------------------------------ state
 
