@@ -182,3 +182,26 @@ def test_plan_result_dict_names_the_maneuver(settings) -> None:
     d = r.to_dict()
     assert d["maneuver"] == FAKES[0].maneuver.to_dict() and d["policy"] == "greedy"
     assert d["best"] == FAKES[0].maneuver.id and d["runner_up"] == FAKES[1].maneuver.id
+
+
+def test_mcts_fuel_penalty_and_fuel_state(settings) -> None:
+    # Equal information everywhere; only fuel differs. A heavy fuel weight on a nearly empty
+    # tank makes MCTS take the cheapest action, and the tree's remaining fuel shrinks with depth.
+    s = _with(settings, reward={"lambda_fuel": 10.0, "lambda_trans": 0.0})
+    problem = SearchProblem(
+        np.full((3, 2), 0.1),
+        var_root=np.ones(2),
+        weights=np.full(2, 0.5),
+        base_fuel=np.array([30.0, 10.0, 20.0]),
+        action_mach=np.full(3, 0.7),
+        flow=np.ones(3),
+        settings=s,
+    )
+    out = make_planner("mcts", s).search(problem, PlanningState(0.7, 50.0))
+    assert out.choice == 1
+    child = out.root.children[1]
+    assert child.fuel_lb == pytest.approx(40.0) and child.mach == 0.7
+    np.testing.assert_allclose(child.var, [0.9, 0.9])  # max(var - dvar, 0)
+    np.testing.assert_allclose(child.reward, 0.1 / 0.1 - 10.0 * np.array([30, 10, 20]) / 40.0)
+    # Running-mean Q never beats the best sequence, 1 then 1, with the child's smaller tank.
+    assert out.values[1] <= (1.0 - 10.0 * 10.0 / 50.0) + 0.95 * (1.0 - 10.0 * 10.0 / 40.0) + 1e-9

@@ -57,6 +57,7 @@ class SearchOutcome:
     values: np.ndarray  # Q(root, a)
     simulations: int
     choice: int
+    root: _Node  # the search tree (children by action index), for inspection and tests
 
 
 class MCTSPlanner(Planner):
@@ -80,7 +81,7 @@ class MCTSPlanner(Planner):
         visited = root.n_a > 0
         q = np.where(visited, root.q_a, -np.inf)
         choice = int(np.argmax(q))  # highest Q; ties -> lowest index
-        return SearchOutcome(root.n_a.copy(), root.q_a.copy(), total, choice)
+        return SearchOutcome(root.n_a.copy(), root.q_a.copy(), total, choice, root)
 
     def _select(self, node: _Node, rng: np.random.Generator) -> int:
         untried = np.flatnonzero(node.n_a == 0)
