@@ -12,10 +12,11 @@ Two ways, chosen per recording:
   5 Hz), which smooths noise in Q rather than amplifying it. The thrust moment is subtracted
   when known (`thrust_moment_lbft`, or an `m_prop_lbft` column); on the F-16 stand-in it is
   up to |0.008| in Cm, so leaving it out biases Cm by that much. Inertias come from the
-  aircraft config (the empty aircraft's; fuel adds ~3% to Iyy). On 5 Hz stand-in porpoises
-  the RMS error against truth was 0.001 (M0.7, 0.5 g/s) to 0.006 (M0.5, 1.5 g/s): the faster
-  and the slower the card, the worse (pitch dynamics under-sampled, small qbar). Expect more
-  at the ends of a recording and across gaps, where the differentiator is one-sided.
+  aircraft config (the empty aircraft's; fuel adds ~3% to Iyy, ~1e-4 in Cm). On 5 Hz
+  stand-in porpoises the RMS error against truth was 0.001 (M0.7, 0.5 g/s) to 0.006 (M0.5
+  and M1.0 at 1.5 g/s); with JSBSim's exact qdot the equation closes to 1e-4, so the error is
+  the 5 Hz differentiation of fast pitch motion. Expect more at the ends of a recording and
+  across gaps, where the differentiator is one-sided.
 """
 
 from __future__ import annotations
