@@ -464,8 +464,8 @@ def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings
 
 
 def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, settings):
-    """A folder left at phase update: the cockpit runs the update itself; with force it moves
-    the recording aside instead (the card is flown again, nothing deleted)."""
+    """A folder left at phase update reopens on its debrief (accept runs the update); with
+    force the recording is moved aside instead (the card is flown again, nothing deleted)."""
     src = SAMPLES / "recorded"
     if not src.exists():
         pytest.skip("tests/samples/recorded missing: run tests/samples/make_samples.py")
@@ -477,6 +477,9 @@ def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, setti
     async def run() -> None:
         app = CockpitApp(d, host="127.0.0.1", port=0)
         async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            assert app.screen.view.frames > 50  # the sample's recorded porpoise
+            await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             await _until(pilot, lambda: app.screen.finished)
             assert app.screen.steps[0].state.value == "done"
@@ -512,14 +515,16 @@ def test_a_failing_step_is_one_line_and_loses_nothing(tmp_path, settings, monkey
     async def run() -> None:
         app = CockpitApp(d, host="127.0.0.1", port=0)
         async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             screen = app.screen
             await _until(pilot, lambda: screen.finished)
             assert "line 7 is not numeric" in screen.failed
             assert screen.steps[0].state.value == "failed"
             await pilot.press("enter")
-            await pilot.pause()
-            assert app.card is None and app.rec_state is RecState.IDLE
+            # Back on the unprocessed recording's debrief: accept again or discard.
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
 
     asyncio.run(run())
     assert Sortie.load(d).phase is Phase.UPDATE  # the recording is still there, unprocessed

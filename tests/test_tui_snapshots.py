@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pytest
 
-from ftplan import workflow
 from ftplan.debrief import Debrief
 from ftplan.sortie import read_mapping
 from ftplan.telemetry.recorder import read_telemetry
@@ -73,8 +72,7 @@ def test_debrief_of_a_recorded_baseline(snap_compare, tmp_path):
     app = CockpitApp(_copy("recorded", tmp_path), live=False, clock=FrozenClock())
 
     async def run_before(pilot) -> None:
-        app.card = workflow.next_card(app.sortie)  # the card awaiting update
-        app.push_screen(app._debrief_screen())
+        # A recording not yet accepted: the cockpit reopens on its debrief.
         await pilot.pause()
         assert isinstance(app.screen, DebriefScreen)
 

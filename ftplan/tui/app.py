@@ -172,8 +172,10 @@ class CockpitApp(App[int]):
     def load_card(self) -> None:
         """Show the sortie's next card; finish a half-done update/plan cycle first."""
         assert self.sortie is not None
+        from ftplan import workflow
+
         phase = self.sortie.phase
-        if phase in (Phase.UPDATE, Phase.FIT_BASELINE, Phase.PLAN):
+        if phase in (Phase.FIT_BASELINE, Phase.PLAN):
             self.show_card(None, f"{phase.value} is due")
             if self.live:
                 self.run_planning()
@@ -181,14 +183,18 @@ class CockpitApp(App[int]):
         if phase is Phase.DONE:
             self.show_card(None, "sortie complete: run `ftplan report`")
             return
-        from ftplan import workflow
-
         try:
-            card = workflow.next_card(self.sortie)
+            card = workflow.next_card(self.sortie)  # at phase update: the card awaiting it
         except FtplanError as e:
             self.show_card(None, str(e))
             return
         self.show_card(card)
+        if phase is Phase.UPDATE:
+            # A recording nobody accepted or discarded yet (the last session ended on the
+            # debrief): show it again and let the director decide.
+            self.rec_state = RecState.STOPPED
+            self.rec_detail = f"saved {self._saved_path()}, not yet accepted"
+            self.push_screen(self._debrief_screen(), self._debrief_done)
 
     def show_card(self, card: Card | None, status: str = "") -> None:
         assert self.sortie is not None

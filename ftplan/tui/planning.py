@@ -6,6 +6,7 @@ from the sortie's phase, so the screen also finishes a cycle a previous session 
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable
@@ -170,24 +171,31 @@ class PlanningScreen(Screen[Card | None]):
     def on_mount(self) -> None:
         self._show_progress(False)  # until the planner runs (baseline cards need none)
         if self._run:
-            self.run_worker(self._advance, thread=True, exclusive=True, group="plan")
+            # A daemon thread, not a Textual worker: quitting mid-fit must not wait minutes for
+            # it (every sortie write is atomic, so an abandoned step leaves the folder intact).
+            self._thread = threading.Thread(target=self._advance, name="ftplan-plan", daemon=True)
+            self._thread.start()
 
     # ---- worker side (another thread): hand everything over with call_from_thread
+
+    def _to_ui(self, fn: Callable[..., None], *args: object) -> None:
+        with contextlib.suppress(RuntimeError):  # the cockpit has closed: nobody to tell
+            self.app.call_from_thread(fn, *args)
 
     def _advance(self) -> None:
         adv = Advance(self.sortie, self._step_from_thread, self._progress_from_thread)
         try:
             card = adv.run()
         except FtplanError as e:
-            self.app.call_from_thread(self.fail, str(e))
+            self._to_ui(self.fail, str(e))
             return
         except Exception as e:  # keep the cockpit alive; the message names what broke
-            self.app.call_from_thread(self.fail, f"{type(e).__name__}: {e}")
+            self._to_ui(self.fail, f"{type(e).__name__}: {e}")
             return
-        self.app.call_from_thread(self.done, card)
+        self._to_ui(self.done, card)
 
     def _step_from_thread(self, i: int, view: StepView) -> None:
-        self.app.call_from_thread(self.set_step, i, view)
+        self._to_ui(self.set_step, i, view)
 
     def _progress_from_thread(self, done: int, total: int) -> None:
         # Thousands of callbacks per plan: forward at most ~20 per second, plus the last.
@@ -196,7 +204,7 @@ class PlanningScreen(Screen[Card | None]):
             if done < total and now - self._last_progress < 0.05:
                 return
             self._last_progress = now
-        self.app.call_from_thread(self.set_progress, done, total)
+        self._to_ui(self.set_progress, done, total)
 
     # ---- UI side
 
