@@ -205,3 +205,13 @@ def test_mcts_fuel_penalty_and_fuel_state(settings) -> None:
     np.testing.assert_allclose(child.reward, 0.1 / 0.1 - 10.0 * np.array([30, 10, 20]) / 40.0)
     # Running-mean Q never beats the best sequence, 1 then 1, with the child's smaller tank.
     assert out.values[1] <= (1.0 - 10.0 * 10.0 / 50.0) + 0.95 * (1.0 - 10.0 * 10.0 / 40.0) + 1e-9
+
+
+def test_bench_plan_reports_json_lines(capsys) -> None:
+    from ftplan.bench import plan as bench_plan
+
+    assert bench_plan.main(["--json", "--sizes", "80", "--repeat", "1", "--ref-max", "3"]) == 0
+    row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert row["n"] == 80 and row["ref_timed"] == 3 and row["ref_scaled"] is True
+    assert row["ftplan_s"] > 0 and row["reference_s"] > 0 and row["ratio"] > 0
+    assert row["max_abs_diff"] < 1e-8  # the reference agrees with the batched wIVR

@@ -61,7 +61,9 @@ def synthetic_belief(
     return GPBelief.from_settings(x, y, settings, LENGTH_SCALES, SIGNAL_VARIANCE)
 
 
-def reference_dvar(belief: GPBelief, z: np.ndarray, grid: np.ndarray) -> np.ndarray:
+def reference_dvar(
+    belief: GPBelief, z: np.ndarray, grid: np.ndarray, before: np.ndarray
+) -> np.ndarray:
     """Naive: re-factorise K(X u Z) + sigma_n^2 I and recompute the grid variances."""
     zx = belief.scaled(np.vstack([belief.x, z]))
     zg = belief.scaled(grid)
@@ -69,7 +71,6 @@ def reference_dvar(belief: GPBelief, z: np.ndarray, grid: np.ndarray) -> np.ndar
     chol = sla.cholesky(k, lower=True)
     v = sla.solve_triangular(chol, belief.kernel(zx, zg), lower=True)
     after = belief.kernel.diag(zg) - np.einsum("ij,ij->j", v, v)
-    _, before = belief.predict(grid)
     return before - after
 
 
@@ -98,8 +99,10 @@ def run_size(
     picks = np.unique(np.linspace(0, a_total - 1, n_ref).round().astype(int))
     dvar, _ = wivr(belief, [c.states for c in candidates], grid)
     t0 = time.perf_counter()
-    ref = [reference_dvar(belief, candidates[i].states, grid) for i in picks]
-    ref_acq_s = (time.perf_counter() - t0) * a_total / picks.size
+    _, before = belief.predict(grid)  # once per planning call, shared by all candidates
+    t1 = time.perf_counter()
+    ref = [reference_dvar(belief, candidates[i].states, grid, before) for i in picks]
+    ref_acq_s = (t1 - t0) + (time.perf_counter() - t1) * a_total / picks.size
     max_diff = float(max(np.abs(r - dvar[i]).max() for r, i in zip(ref, picks, strict=True)))
     reference_s = ref_acq_s + search_s
     ratio = reference_s / ftplan_s
