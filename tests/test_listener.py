@@ -115,6 +115,12 @@ def test_allow_list_drops_other_senders() -> None:
         allowed.close()
 
 
+def test_empty_allow_list_means_any_sender(sender) -> None:
+    with Listener(LOOP, 0, allow_from=[]) as lis:
+        sender.sendto(good(3), (LOOP, lis.port))
+        assert lis.get(timeout=5.0) is not None
+
+
 def test_unresolvable_allow_from_is_a_one_line_error() -> None:
     with pytest.raises(ListenerError) as e:
         Listener(LOOP, 0, allow_from=["no-such-host.invalid"]).start()

@@ -50,8 +50,9 @@ class Listener:
     """Receive X-Plane telemetry on host:port; see the module docstring.
 
     allow_from: sender IPs (or host names, resolved at start) accepted; others are dropped as
-    "not_allowed". rref_to: (host, port) of X-Plane to subscribe to the config's datarefs on
-    start (and unsubscribe on stop); without it the listener waits for DATA output.
+    "not_allowed" (None or empty: any sender). rref_to: (host, port) of X-Plane to subscribe
+    to the config's datarefs on start (and unsubscribe on stop); without it the listener
+    waits for DATA output.
     """
 
     def __init__(
@@ -74,7 +75,8 @@ class Listener:
             raise ValueError("clock must be 'receive' or 'sender'")
         self.host = host
         self.cfg = cfg or default_config()
-        self.allow_from = None if allow_from is None else tuple(allow_from)
+        # An empty list (a CLI option given no value) means no restriction, not "nobody".
+        self.allow_from = tuple(allow_from or ()) or None
         self.clock = clock
         self.rref_to = rref_to
         self.poll_s = poll_s
