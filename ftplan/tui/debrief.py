@@ -48,7 +48,7 @@ def _num(v: float | None, fmt: str, unit: str = "") -> str:
 
 def debrief_table(view: DebriefView) -> RenderableType:
     t = Table.grid(padding=(0, 1))
-    t.add_column(style="bold", min_width=13)
+    t.add_column(style="bold", min_width=12)
     t.add_column()
     t.add_row("frames", f"{view.frames}  ({view.duration_s:.1f} s)")
     t.add_row("Nz RMS error", _num(view.rms_error_g, ".3f", " g"))
@@ -90,8 +90,8 @@ class DebriefScreen(Screen[str]):
             with Vertical(id="debrief-side"):
                 yield Static(debrief_table(self.view), id="debrief-table")
                 yield Static(
-                    "[b]a[/b] accept: update the model and plan the next card\n"
-                    "[b]d[/b] discard: move this recording aside and fly the card again",
+                    "[b]a[/b] accept: update the model,\n   then plan the next card\n"
+                    "[b]d[/b] discard: fly the card again\n   (the file is kept aside)",
                     id="debrief-keys",
                 )
             yield ProfilePlot(id="debrief-plot")

@@ -9,32 +9,32 @@ from textual.screen import ModalScreen
 from textual.widgets import Static
 
 HELP_TEXT = """\
-[b]ftplan cockpit[/b] — one maneuver card at a time, for the test director.
+[b]ftplan cockpit[/b]: one maneuver card at a time, for the test director.
 
 [b]The cycle[/b]
-  1. Read the card: Mach, pull-up rate, peak g, push-over rate, minimum g, start altitude.
-     The plot shows the commanded load factor G(t) against the card's peak/minimum
-     (dashed) and the aircraft's structural limits (heavy).
-  2. Press [b]r[/b] when the pilot is stable on condition: RECORDING starts and the
-     as-flown Nz is drawn over the commanded profile (• marks).
-  3. Press [b]s[/b] after the trailing steady segment: the recording is saved and the
-     debrief shows commanded vs flown, tracking error, Mach deviation, fuel, data quality.
-  4. [b]a[/b] accepts it: the model is updated (after the third baseline the baseline
-     fit runs), the planner runs with a progress bar, and the next card appears.
-     [b]d[/b] discards it (the file is moved aside, never deleted) to fly the card again.
+1. Read the card: Mach, pull-up rate, peak g, push-over rate, minimum g, start altitude. \
+The plot shows the commanded load factor G(t) against the card's peak and minimum (dashed) \
+and the aircraft's structural limits (heavy).
+2. Press [b]r[/b] when the pilot is stable on condition: RECORDING starts and the as-flown Nz \
+is drawn over the commanded profile (• marks).
+3. Press [b]s[/b] after the trailing steady segment: the recording is saved and the debrief \
+shows commanded vs flown, tracking error, Mach deviation, fuel burned and data quality.
+4. [b]a[/b] accepts it: the model is updated (after the third baseline the baseline fit runs), \
+the planner runs with a progress bar, and the next card appears. [b]d[/b] discards it (the \
+file is moved aside, never deleted) to fly the card again.
 
 [b]Keys[/b]
-  r  start recording        s  stop recording
-  a  accept (debrief)       d  discard and fly again (debrief)
-  ?  this help              q  quit (asks first while recording, and saves)
-  escape / enter  close this help
+  r  start recording          s  stop recording
+  a  accept (debrief)         d  discard, fly again (debrief)
+  ?  this help                q  quit (asks first while recording, and saves)
+  escape or enter closes this help
 
-[b]Link[/b]  RECEIVING = packets arriving; STALE = a short silence; LOST = nothing for a
-while (is X-Plane paused, or its data output not set to this host and port?).
-Bad packets are dropped and counted by reason; they never stop a recording.
+[b]Link[/b]: RECEIVING = packets arriving; STALE = a short silence; LOST = nothing for a while \
+(X-Plane paused, or its Data Output not set to this host and port?). Bad packets are dropped \
+and counted by reason; they never stop a recording.
 
-[b]Stand-in[/b]  With --source sim the JSBSim F-16 flies the card when you press r, and
-the recording stops by itself at the card's end.
+[b]Stand-in[/b]: with --source sim the JSBSim F-16 flies the card when you press r, and the \
+recording stops by itself at the card's end.
 """
 
 

@@ -166,7 +166,7 @@ def render_profile(
     axis = Text(no_wrap=True, overflow="crop")
     axis.append(" " * (gutter - 1) + "└", STYLE_AXIS)
     cells = [" "] * plot_w
-    t_step = _nice_step(t_end, max(plot_w // 10, 1))
+    t_step = _nice_step(t_end, max(plot_w // 8, 2))
     t_tick = 0.0
     while t_tick <= t_end + 1e-9:
         label = f"{t_tick:g}s"
