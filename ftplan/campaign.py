@@ -25,7 +25,7 @@ from typing import Any
 
 from ftplan.config import load_settings
 from ftplan.errors import FtplanError, SortieError
-from ftplan.sortie import POLICIES, Phase, Sortie, atomic_write_text
+from ftplan.sortie import POLICIES, Phase, Sortie, atomic_write_text, read_mapping
 
 CampaignProgress = Callable[[int, int, str], None]
 
@@ -87,6 +87,12 @@ def fly_sortie(job: SortieJob) -> str:
                 standin = workflow.make_standin(sortie, seed=job.seed)
             workflow.fly_on_standin(sortie, standin)
         elif ph is Phase.UPDATE:
+            slot = sortie.slots()[-1]
+            rec = read_mapping(slot.recording_path) if slot.recording_path.exists() else {}
+            if rec.get("reason") != "complete":  # cut short by a killed run: fly it again
+                workflow.discard_recording(sortie, slot)
+                standin = None
+                continue
             workflow.update(sortie)
         elif ph is Phase.FIT_BASELINE:
             workflow.fit_baseline(sortie)

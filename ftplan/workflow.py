@@ -421,7 +421,7 @@ def update(sortie: Sortie) -> Debrief:
     if slot.kind == "planned":
         state = load_model(sortie)
         x, y, method = training_data(tel, sortie.settings)
-        belief = state.belief.add_data(x, y)
+        belief = _ingest(sortie, state.belief, x, y)
         mu, var = belief.predict(state.grid)
         u = weighted_uncertainty(var, state.weights)
         previous = [sortie.read_debrief(s) for s in sortie.slots() if s.updated]
@@ -449,6 +449,21 @@ def update(sortie: Sortie) -> Debrief:
     if slot.kind == "baseline" and slot.index < sortie.n_baseline:
         sortie.write_card(_baseline_card(sortie, slot.index + 1))
     return d
+
+
+def _ingest(sortie: Sortie, belief: GPBelief, x: np.ndarray, y: np.ndarray) -> GPBelief:
+    """Condition on the newest maneuver once: an update killed after saving gp.npz but before
+    its debrief must not add the same data twice when it is run again."""
+    prev = [d.get("n_train") for d in sortie.debriefs() if d.get("n_train") is not None]
+    n_before = int(prev[-1]) if prev else int(read_mapping(sortie.model_dir / FIT_FILE)["n_train"])
+    if belief.n == n_before + len(y) and np.allclose(belief.y[n_before:], y):
+        return belief  # already ingested
+    if belief.n != n_before:
+        raise SortieError(
+            f"{sortie.model_dir / GP_FILE}: holds {belief.n} training points, the debriefs "
+            f"account for {n_before}; the model folder was changed by hand"
+        )
+    return belief.add_data(x, y)
 
 
 # --------------------------------------------------------------------------- fit-baseline

@@ -96,6 +96,11 @@ def test_plan_fly_update_metrics_and_acquisition_from_disk(fitted, tmp_path):
     assert d.fuel_since_previous_lb > d.fuel_burned_lb > 0
     assert d.true_rmse is not None and d.n_train > fit["n_train"]
     _check_acquisition_from_folder(sortie, index=4)
+    # an update killed after saving gp.npz but before its debrief: running it again must not
+    # condition on the same maneuver twice
+    sortie.slots()[-1].debrief_path.unlink()
+    again = wf.update(sortie)
+    assert again.n_train == d.n_train and again.dU == pytest.approx(d.dU)
 
 
 def _matern52(a, b, ls, s2):
