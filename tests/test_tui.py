@@ -125,6 +125,20 @@ def test_link_strip_says_state_and_drops_in_words():
     assert "+2.9°" in text  # 0.05 rad
 
 
+def test_recording_state_is_in_words_not_only_colour():
+    from ftplan.tui.recording import RecordingView, recording_renderable
+
+    def words(state: RecState) -> str:
+        view = RecordingView(state, 12.34, 62, 15.0, "saved maneuvers/01_baseline/telemetry.csv")
+        return recording_renderable(view, lambda s: "").plain
+
+    assert "RECORDING" in words(RecState.RECORDING) and "00:12.3" in words(RecState.RECORDING)
+    assert "NOT RECORDING" in words(RecState.IDLE)
+    assert "STOPPED" in words(RecState.STOPPED) and "saved" in words(RecState.STOPPED)
+    assert "FAILED" in words(RecState.FAILED)
+    assert len({words(s).split()[1] for s in RecState}) == len(RecState)  # all distinct
+
+
 class _ListRecording:
     def __init__(self) -> None:
         self.rows: list[dict[str, float]] = []
@@ -277,22 +291,28 @@ def test_packet_storm_leaves_ui_responsive_and_recording_intact(tmp_path, settin
                 b"JUNK" + b"\x00" * 41,  # bad header
                 b"DATA*" + b"\x01" * 35,  # record area not a multiple of 36
                 b"DATA*" + b"\x00\x00\x00\x00" + b"\x00\x00\xc0\x7f" * 8,  # NaN
-                b"DATA*" + b"\xff" * 9300,  # oversized
+                b"DATA*" + b"\xff" * 9230,  # oversized
             ]
-            done = threading.Event()
             sent_bad = [0]
 
             def storm() -> None:
+                # Bursts of 40 bad datagrams per good one, as fast as the socket takes them;
+                # every 10 bursts wait for the listener to have seen them all, so the kernel's
+                # receive buffer never overflows and the counts below can be exact.
                 s = _Sender(app.listener.port)
+                sent = 0
                 for i, pkt in enumerate(good):
                     for _ in range(40):
                         s.send(bad[sent_bad[0] % len(bad)])
                         sent_bad[0] += 1
                     s.send(pkt)
-                    if i % 10 == 0:
-                        time.sleep(0.005)
+                    sent += 41
+                    if i % 10 == 9:
+                        t0 = time.monotonic()
+                        while app.listener.link().datagrams < sent:
+                            assert time.monotonic() - t0 < 10, "listener fell behind"
+                            time.sleep(0.001)
                 s.close()
-                done.set()
 
             th = threading.Thread(target=storm)
             th.start()
