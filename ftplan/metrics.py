@@ -71,6 +71,8 @@ class SortieMetrics:
     tracking_rms_g: tuple[float, ...]  # Nz RMS tracking error per planner maneuver
     true_rmse: tuple[float | None, ...]  # after baseline (index 0) and each planner maneuver
     baseline: tuple[dict[str, Any], ...] = field(default=(), compare=False)  # baseline debriefs
+    # the planner's own fuel estimate per card (base + transition), to set against `fuel`
+    predicted_fuel: tuple[float | None, ...] = ()
 
     @property
     def k(self) -> int:
@@ -91,6 +93,11 @@ class SortieMetrics:
     @property
     def fuel_lb(self) -> float:
         return float(sum(self.fuel))
+
+    @property
+    def predicted_fuel_lb(self) -> float | None:
+        ok = [v for v in self.predicted_fuel if v is not None]
+        return float(sum(ok)) if ok and len(ok) == len(self.predicted_fuel) else None
 
     @property
     def du_per_fuel(self) -> float:
@@ -117,6 +124,8 @@ class SortieMetrics:
             "dU_tot": self.du_tot,
             "fuel": list(self.fuel),
             "fuel_lb": self.fuel_lb,
+            "predicted_fuel": list(self.predicted_fuel),
+            "predicted_fuel_lb": self.predicted_fuel_lb,
             "dU_per_fuel": _finite_or_none(self.du_per_fuel),
             "true_rmse": list(self.true_rmse),
             "final_true_rmse": self.final_true_rmse,
@@ -143,8 +152,10 @@ class SortieMetrics:
                 continue
             d = sortie.read_debrief(slot)
             (baseline if slot.kind == "baseline" else planned).append((slot, d))
-        u, fuel, labels, track, rmse = [], [], [], [], [rmse0]
+        u, fuel, labels, track, rmse, pred = [], [], [], [], [rmse0], []
         for slot, d in planned:
+            card = read_mapping(slot.card_path) if slot.card_path.exists() else {}
+            pred.append(card.get("expected_fuel_lb"))
             u.append(_number(d, "U", slot.debrief_path))
             fuel.append(_number(d, "fuel_since_previous_lb", slot.debrief_path))
             labels.append(card_text(d))
@@ -161,6 +172,7 @@ class SortieMetrics:
             tracking_rms_g=tuple(track),
             true_rmse=tuple(None if v is None else float(v) for v in rmse),
             baseline=tuple(d for _, d in baseline),
+            predicted_fuel=tuple(None if v is None else float(v) for v in pred),
         )
 
 

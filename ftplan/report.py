@@ -93,6 +93,8 @@ def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
         ):
             mu, sd = mean_sd([_metric_value(m, metric) for m in ms])
             row[f"{key}_mean"], row[f"{key}_sd"] = _clean(mu), _clean(sd)
+        pmu, psd = mean_sd([m.predicted_fuel_lb for m in ms])
+        row["predicted_fuel_mean"], row["predicted_fuel_sd"] = _clean(pmu), _clean(psd)
         means, sds = cumulative_bands(ms)
         row["cum_dU_mean"] = [_clean(v) for v in means]
         row["cum_dU_sd"] = [_clean(v) for v in sds]
@@ -135,6 +137,7 @@ def sortie_table(m: SortieMetrics) -> Table:
         ("#", "right"),
         ("card", "left"),
         ("fuel lb", "right"),
+        ("pred. fuel", "right"),
         ("ΔU", "right"),
         ("cum ΔU", "right"),
         ("ΔU/fuel ×1e-4", "right"),
@@ -150,6 +153,7 @@ def sortie_table(m: SortieMetrics) -> Table:
             "—",
             "—",
             "—",
+            "—",
             _fmt(d.get("nz_rms_error_g")),
             "—",
         )
@@ -157,6 +161,7 @@ def sortie_table(m: SortieMetrics) -> Table:
     t.add_row(
         "",
         "[dim]U_0 after baseline[/]",
+        "",
         "",
         _fmt(m.u0, ".3e"),
         "",
@@ -170,6 +175,7 @@ def sortie_table(m: SortieMetrics) -> Table:
             str(nb + j + 1),
             m.labels[j],
             _fmt(m.fuel[j], ".0f"),
+            _fmt(m.predicted_fuel[j] if j < len(m.predicted_fuel) else None, ".0f"),
             _fmt(du[j]),
             _fmt(cum[j]),
             _fmt(du[j] / m.fuel[j] * 1e4 if m.fuel[j] > 0 else None, ".2f"),
@@ -181,6 +187,7 @@ def sortie_table(m: SortieMetrics) -> Table:
         "",
         "[b]total[/]",
         _fmt(m.fuel_lb, ".0f"),
+        _fmt(m.predicted_fuel_lb, ".0f"),
         _fmt(m.du_tot),
         "",
         _fmt(m.du_per_fuel * 1e4, ".2f"),
@@ -199,8 +206,13 @@ def _pm(mu: float | None, sd: float | None, spec: str, scale: float = 1.0) -> st
 
 def policy_table(summary: dict[str, Any]) -> Table:
     """Table III layout: mean ± sd per policy."""
-    t = Table(title="Sortie uncertainty reduction and fuel (mean ± sd)")
-    for col in ("method", "n", "ΔU_tot", "ΔU/fuel (×10⁻⁴)", "fuel (lb)", "true RMSE"):
+    t = Table(
+        title="Sortie uncertainty reduction and fuel (mean ± sd)",
+        caption="fuel: burned over the planner maneuvers incl. transitions (telemetry); "
+        "pred. fuel: the planner's own estimate for the same cards",
+    )
+    cols = ("method", "n", "ΔU_tot", "ΔU/fuel (×10⁻⁴)", "fuel (lb)", "pred. fuel", "true RMSE")
+    for col in cols:
         t.add_column(col, justify="left" if col == "method" else "right")
     for p, r in summary["policies"].items():
         t.add_row(
@@ -209,6 +221,7 @@ def policy_table(summary: dict[str, Any]) -> Table:
             _pm(r["dU_tot_mean"], r["dU_tot_sd"], ".3f"),
             _pm(r["dU_per_fuel_mean"], r["dU_per_fuel_sd"], ".2f", 1e4),
             _pm(r["fuel_mean"], r["fuel_sd"], ".0f"),
+            _pm(r.get("predicted_fuel_mean"), r.get("predicted_fuel_sd"), ".0f"),
             _pm(r["true_rmse_mean"], r["true_rmse_sd"], ".4f"),
         )
     return t
