@@ -88,7 +88,6 @@ class CockpitApp(App[int]):
         self.sortie: Sortie | None = None
         self.card: Card | None = None
         self.tap = RecordingTap()
-        self.recording: Any = None  # the ManeuverRecording being written, if any
         self.rec_state = RecState.IDLE
         self.rec_started: float | None = None
         self.rec_elapsed = 0.0
@@ -100,6 +99,7 @@ class CockpitApp(App[int]):
         self._sim_expect: tuple[int, float] | None = None  # (datagrams sent, deadline)
         self.link_error = ""
         self._drops_at_start: dict[str, int] = {}
+        self._reopened = False
         self._own_listener = False
         self._unsubscribe: Callable[[], None] | None = None
 
@@ -194,6 +194,7 @@ class CockpitApp(App[int]):
             # debrief): show it again and let the director decide.
             self.rec_state = RecState.STOPPED
             self.rec_detail = f"saved {self._saved_path()}, not yet accepted"
+            self._reopened = True  # its drops were counted by an earlier session's listener
             self.push_screen(self._debrief_screen(), self._debrief_done)
 
     def show_card(self, card: Card | None, status: str = "") -> None:
@@ -244,9 +245,9 @@ class CockpitApp(App[int]):
         except FtplanError as e:
             self.notify(str(e), severity="error", timeout=8)
             return
-        self.recording = rec
         link = self._link_state()
         self._drops_at_start = dict(link.drops) if link is not None else {}
+        self._reopened = False
         self.query_one("#profile", ProfilePlot).clear_flown()
         self.tap.start(rec)
         self.rec_state = RecState.RECORDING
@@ -298,8 +299,8 @@ class CockpitApp(App[int]):
         s = self.sortie.settings
         lim = s.aircraft.load_limits_g
         link = self._link_state()
-        drops = {}
-        if link is not None:
+        drops: dict[str, int] | None = None if self._reopened else {}
+        if link is not None and drops is not None:
             drops = {
                 k: v - self._drops_at_start.get(k, 0)
                 for k, v in link.drops.items()
@@ -509,7 +510,7 @@ def _standin_for(sortie: Sortie) -> Any:
     return workflow.make_standin(sortie)
 
 
-def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int]) -> DebriefView:
+def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) -> DebriefView:
     """The flying half of the debrief, straight from the just-saved telemetry (before update)."""
     from ftplan.debrief import flight_quality
     from ftplan.telemetry.recorder import gap_summary, read_telemetry

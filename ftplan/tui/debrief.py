@@ -35,7 +35,7 @@ class DebriefView:
     fuel_burned_lb: float | None
     gaps: int
     gap_line: str  # the recorder's gap summary, e.g. "75 samples over 14.8 s, no gaps"
-    drops: dict[str, int] = field(default_factory=dict)
+    drops: dict[str, int] | None = field(default_factory=dict)  # None: not known (reopened)
     flown_t: Sequence[float] = ()
     flown_nz: Sequence[float] = ()
     path: str = ""
@@ -58,8 +58,10 @@ def debrief_table(view: DebriefView) -> RenderableType:
     t.add_row("gaps", "none" if not view.gaps else str(view.gaps))
     if view.gap_line:
         t.add_row("data", view.gap_line)
-    dropped = sum(view.drops.values())
-    if dropped:
+    dropped = sum(view.drops.values()) if view.drops is not None else 0
+    if view.drops is None:
+        t.add_row("dropped", "n/a (recorded in an earlier session)")
+    elif dropped:
         reasons = ", ".join(f"{k} {v}" for k, v in sorted(view.drops.items()) if v)
         t.add_row("dropped", f"{dropped}: {reasons}")
     else:
