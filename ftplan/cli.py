@@ -7,6 +7,7 @@ problem is one line on stderr and a non-zero exit code.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
@@ -196,6 +197,9 @@ def fly(
             "as possible headless, real time in the cockpit)."
         ),
     ] = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="With --no-tui: print the recording summary as JSON.")
+    ] = False,
 ) -> None:
     """Record the next card's maneuver (the three baseline cards come first)."""
     from ftplan.sortie import Phase, Sortie
@@ -224,13 +228,17 @@ def fly(
             speed=realtime or 1.0,
         )
         raise typer.Exit(code)
-    if src == "sim":
-        _fly_sim_headless(sortie, realtime, force)
-    else:
-        _fly_xplane_headless(sortie, host, port, allow_from, duration, force)
+    # with --json the readout goes to stderr and stdout carries only the JSON
+    with contextlib.redirect_stdout(sys.stderr) if json_out else contextlib.nullcontext():
+        if src == "sim":
+            summary = _fly_sim_headless(sortie, realtime, force)
+        else:
+            summary = _fly_xplane_headless(sortie, host, port, allow_from, duration, force)
+    if json_out:
+        _print_json(summary)
 
 
-def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> None:
+def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> Any:
     from ftplan.workflow import fly_on_standin, make_standin, next_card
 
     card = next_card(sortie)
@@ -244,6 +252,7 @@ def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> None:
         f"{time.monotonic() - t0:.1f} s → {summary.path}"
     )
     out.print(f"next: [b]ftplan update {sortie.path}[/]")
+    return summary
 
 
 def _fly_xplane_headless(
@@ -253,7 +262,7 @@ def _fly_xplane_headless(
     allow_from: list[str] | None,
     duration: float | None,
     force: bool,
-) -> None:
+) -> Any:
     from ftplan.telemetry.listener import Listener
     from ftplan.workflow import begin_recording
 
@@ -296,6 +305,7 @@ def _fly_xplane_headless(
         )
     else:
         out.print(f"next: [b]ftplan update {sortie.path}[/]")
+    return summary
 
 
 # --------------------------------------------------------------------------- update / fit / plan

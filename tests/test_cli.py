@@ -138,13 +138,29 @@ def test_headless_xplane_recording_over_udp(tmp_path):
     th.start()
     try:
         r = _run("fly", tmp_path / "s", "--no-tui", "--host", "127.0.0.1", "--port", port,
-                 "--duration", "1.5")  # fmt: skip
+                 "--duration", "1.5", "--json")  # fmt: skip
     finally:
         stop.set()
         th.join()
     assert r.exit_code == 0, r.output + r.stderr
+    summary = json.loads(r.stdout)  # the readout went to stderr
+    assert summary["source"] == "xplane" and summary["reason"] == "duration"
+    assert "frames" in r.stderr
     csv = tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv"
     assert csv.exists() and len(csv.read_text().splitlines()) > 5
     st = json.loads(_run("status", tmp_path / "s", "--json").stdout)
     assert st["phase"] == "update"
     _assert_one_line_error(_run("fly", tmp_path / "s", "--no-tui"), "already recorded", "--force")
+
+
+@pytest.mark.slow
+def test_fly_on_the_standin_then_update(tmp_path):
+    _run("new", tmp_path / "s", "--source", "sim")
+    r = _run("fly", tmp_path / "s", "--no-tui", "--json")
+    assert r.exit_code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert rec["source"] == "sim" and rec["reason"] == "complete" and rec["frames"] > 50
+    r = _run("update", tmp_path / "s", "--json")
+    d = json.loads(r.stdout)
+    assert d["index"] == 1 and d["dU"] is None and d["nz_rms_error_g"] < 0.3
+    assert "ftplan fly" in _run("status", tmp_path / "s").stdout  # baseline 2 next
