@@ -331,6 +331,11 @@ def test_packet_storm_leaves_ui_responsive_and_recording_intact(tmp_path, settin
             await pilot.press("s")
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
             assert sum(app.screen.view.drops.values()) == sent_bad[0]
+        # Reopened later, the pending recording's debrief still knows its data quality.
+        app = CockpitApp(d, live=False)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            assert sum(app.screen.view.drops.values()) == sent_bad[0]
         tel = read_telemetry(Sortie.load(d).slot_for(1).telemetry_path)
         want = [float(commanded_g(m, settings.flight, 0.2 * i)) for i in range(60)]
         assert np.allclose(tel.columns["nz_g"], want, atol=1e-5)

@@ -279,6 +279,9 @@ class CockpitApp(App[int]):
             self.refresh_bindings()
             return None
         self.last_summary = summary
+        assert self.sortie is not None and self.card is not None
+        # The link's view of the recording, kept with the sortie: a reopened debrief shows it.
+        self.sortie.log("recording_link", index=self.card.index, drops=self._drops_since_start())
         self.rec_state = RecState.STOPPED
         self.rec_detail = f"saved {self._saved_path()}"
         self.refresh_bindings()
@@ -298,16 +301,19 @@ class CockpitApp(App[int]):
         assert self.sortie is not None and self.card is not None
         s = self.sortie.settings
         lim = s.aircraft.load_limits_g
-        link = self._link_state()
-        drops: dict[str, int] | None = None if self._reopened else {}
-        if link is not None and drops is not None:
-            drops = {
-                k: v - self._drops_at_start.get(k, 0)
-                for k, v in link.drops.items()
-                if v - self._drops_at_start.get(k, 0)
-            }
+        if self._reopened:
+            drops = _logged_drops(self.sortie, self.card.index)
+        else:
+            drops = self._drops_since_start()
         view = preview_debrief(self.sortie, self.card, drops)
         return DebriefScreen(view, s.flight, lim.max, lim.min)
+
+    def _drops_since_start(self) -> dict[str, int]:
+        link = self._link_state()
+        if link is None:
+            return {}
+        since = {k: v - self._drops_at_start.get(k, 0) for k, v in link.drops.items()}
+        return {k: v for k, v in since.items() if v}
 
     def _debrief_done(self, choice: str | None) -> None:
         if choice == "accept":
@@ -508,6 +514,21 @@ def _standin_for(sortie: Sortie) -> Any:
     from ftplan import workflow
 
     return workflow.make_standin(sortie)
+
+
+def _logged_drops(sortie: Sortie, index: int) -> dict[str, int] | None:
+    """Drops the cockpit logged when it stopped this maneuver's recording (None: not logged)."""
+    try:
+        events = sortie.events()
+    except FtplanError:
+        return None
+    for ev in reversed(events):
+        if ev.get("event") == "recording_link" and ev.get("index") == index:
+            drops = ev.get("drops")
+            return {str(k): int(v) for k, v in drops.items()} if isinstance(drops, dict) else None
+        if ev.get("event") == "recording_started" and ev.get("index") == index:
+            return None  # recorded without the cockpit (e.g. headless fly)
+    return None
 
 
 def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) -> DebriefView:
