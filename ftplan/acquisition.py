@@ -16,6 +16,7 @@ rate -> same steady and pull-up samples), so U is much smaller than the sum of t
 
 from __future__ import annotations
 
+import contextlib
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,7 +28,13 @@ from ftplan.errors import ConfigError, NumericalError
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels
     from ftplan.belief.gp import GPBelief
+    from ftplan.belief.kernel import Matern52ARD
     from ftplan.config import Settings
+
+try:  # optional (installed with scikit-learn): pins BLAS to one thread for the small solves
+    from threadpoolctl import threadpool_limits
+except ImportError:  # pragma: no cover - only changes speed, never results
+    threadpool_limits = None
 
 # States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
 _MERGE_RESOLUTION = 1e-10
@@ -93,6 +100,13 @@ def wivr(
     belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass."""
+    with _one_blas_thread():
+        return _wivr(belief, trajectories, grid)
+
+
+def _wivr(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     kern = belief.kernel
     chol = belief.cholesky
     zt = belief.train_scaled
@@ -143,17 +157,41 @@ def wivr(
     noise = belief.noise_variance
     dvar = np.empty((len(trajectories), n_eval))
     for a, (idx, counts) in enumerate(groups):
-        if s_all is not None:
-            s = s_all[np.ix_(idx, idx)]
-        else:
-            va = v[:, idx]
-            s = kern(zu[idx]) - va.T @ va
-        s[np.diag_indices_from(s)] += noise / counts
-        lc = _cholesky(s, belief.jitter)
-        t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
-        dvar[a] = np.einsum("ij,ij->j", t, t)
+        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, belief.jitter)
     np.clip(dvar, 0.0, var_g, out=dvar)
     return dvar, var_g
+
+
+def _candidate_reduction(
+    kern: Matern52ARD,
+    zu: np.ndarray,
+    v: np.ndarray,
+    ct: np.ndarray,
+    s_all: np.ndarray | None,
+    idx: np.ndarray,
+    counts: np.ndarray,
+    noise: float,
+    jitter: tuple[float, ...],
+) -> np.ndarray:
+    """diag(s_a^T (S_a + sigma_n^2 / counts)^-1 s_a) for one candidate's distinct states idx."""
+    if s_all is not None:
+        s = s_all[np.ix_(idx, idx)]
+    else:
+        va = v[:, idx]
+        s = kern(zu[idx]) - va.T @ va
+    s[np.diag_indices_from(s)] += noise / counts
+    lc = _cholesky(s, jitter)
+    t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
+    return np.einsum("ij,ij->j", t, t)
+
+
+def _one_blas_thread() -> contextlib.AbstractContextManager:
+    """One BLAS thread: the many small (~60 x 60) solves and the skinny (d = 8) kernel gemms run
+    several times faster, and far steadier on a busy machine, without per-call thread wake-ups;
+    at n = 3,000 the one large triangular solve loses little (measured on 2 cores)."""
+    if threadpool_limits is None:
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
 
 
 def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
