@@ -100,7 +100,7 @@ def wivr(
     belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass."""
-    with _one_blas_thread():
+    with one_blas_thread():
         return _wivr(belief, trajectories, grid)
 
 
@@ -185,7 +185,7 @@ def _candidate_reduction(
     return np.einsum("ij,ij->j", t, t)
 
 
-def _one_blas_thread() -> contextlib.AbstractContextManager:
+def one_blas_thread() -> contextlib.AbstractContextManager:
     """One BLAS thread: the many small (~60 x 60) solves and the skinny (d = 8) kernel gemms run
     several times faster, and far steadier on a busy machine, without per-call thread wake-ups;
     at n = 3,000 the one large triangular solve loses little (measured on 2 cores)."""

@@ -5,7 +5,9 @@
 ftplan: `MCTSPlanner.plan` = wIVR for all 136 candidates (batched, exact) + 680 simulations.
 reference: for each candidate, a plain numpy GP on X u Z_a (same hyperparameters and scaling) is
 factorised from scratch and the grid variances recomputed; dvar = var_before - var_after. The
-same tree search time is added so both columns are whole planning calls. At large n the
+same tree search time is added so both columns are whole planning calls. The reference runs on
+one BLAS thread, like ftplan's wIVR (on this shared 2-core machine that is its faster setting
+too, e.g. 0.05 vs 0.09 s per candidate at n = 750). At large n the
 reference is timed on an evenly spaced subset of candidates and scaled linearly (the printed
 `ref_timed` column says how many). The beliefs are synthetic but realistic: states of random
 synthesized porpoises plus sensor-like noise, Cm = Morelli mean + a smooth residual + noise,
@@ -22,7 +24,7 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.acquisition import evaluation_grid, grid_weights, wivr
+from ftplan.acquisition import evaluation_grid, grid_weights, one_blas_thread, wivr
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
 from ftplan.config import Settings, load_settings
@@ -98,11 +100,13 @@ def run_size(
     n_ref = min(a_total, ref_max)
     picks = np.unique(np.linspace(0, a_total - 1, n_ref).round().astype(int))
     dvar, _ = wivr(belief, [c.states for c in candidates], grid)
-    t0 = time.perf_counter()
-    _, before = belief.predict(grid)  # once per planning call, shared by all candidates
-    t1 = time.perf_counter()
-    ref = [reference_dvar(belief, candidates[i].states, grid, before) for i in picks]
-    ref_acq_s = (t1 - t0) + (time.perf_counter() - t1) * a_total / picks.size
+    with one_blas_thread():
+        t0 = time.perf_counter()
+        _, before = belief.predict(grid)  # once per planning call, shared by all candidates
+        t1 = time.perf_counter()
+        ref = [reference_dvar(belief, candidates[i].states, grid, before) for i in picks]
+        t2 = time.perf_counter()
+    ref_acq_s = (t1 - t0) + (t2 - t1) * a_total / picks.size
     max_diff = float(max(np.abs(r - dvar[i]).max() for r, i in zip(ref, picks, strict=True)))
     reference_s = ref_acq_s + search_s
     ratio = reference_s / ftplan_s
