@@ -253,9 +253,9 @@ def welch_table(summary: dict[str, Any]) -> Table:
             f"{w['a']} > {w['b']}",
             _fmt(w["t"], ".2f"),
             _fmt(w["df"], ".1f"),
-            _fmt(p, ".4f") + mark,
+            (_fmt(p, ".1e") if p is not None and p < 1e-3 else _fmt(p, ".4f")) + mark,
         )
-    t.caption = "* p < 0.05"
+    t.caption = "* p < 0.05; fuel_lb and true_rmse: lower is better"
     return t
 
 
@@ -290,12 +290,14 @@ def cumulative_ascii(summary: dict[str, Any], width: int = 56, height: int = 12)
             for y in range(y_top, y_bot + 1):
                 if grid[y][x] == " ":
                     grid[y][x] = ":"
+    letters = {p[0].upper() for p in curves}
     for p, (mu, _) in curves.items():
         mark = p[0].upper()
         for j, v in enumerate(mu):
             if v is not None:
                 x, y = cell(j, v)
-                grid[y][x] = mark
+                # two policies on one cell (e.g. identical curves) show as '*'
+                grid[y][x] = "*" if grid[y][x] in letters - {mark} else mark
     lines = [f"cumulative ΔU vs planner maneuver (±1σ as ':'), {lo:.3f} … {hi:.3f}"]
     for r, row in enumerate(grid):
         label = f"{hi:7.3f} |" if r == 0 else (f"{lo:7.3f} |" if r == height - 1 else "        |")
@@ -303,7 +305,9 @@ def cumulative_ascii(summary: dict[str, Any], width: int = 56, height: int = 12)
     lines.append("        +" + "-" * width)
     lines.append("         k=1" + " " * (width - 8) + f"k={k}")
     lines.append(
-        "         " + "  ".join(f"{p[0].upper()} = {POLICY_NAMES.get(p, p)}" for p in curves)
+        "         "
+        + "  ".join(f"{p[0].upper()} = {POLICY_NAMES.get(p, p)}" for p in curves)
+        + "  * = overlapping"
     )
     return "\n".join(lines)
 
