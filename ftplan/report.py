@@ -322,13 +322,18 @@ def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    # distinct line styles and markers so identical curves (e.g. MCTS = greedy) stay visible
+    styles = itertools.cycle([("-", "o", 7), ("--", "s", 5), (":", "^", 5)])
     for p, r in summary["policies"].items():
+        ls, marker, size = next(styles)
         mu = np.array([np.nan if v is None else v for v in r["cum_dU_mean"]])
         sd = np.array([0.0 if v is None else v for v in r["cum_dU_sd"]])
         if mu.size == 0:
             continue
         k = np.arange(1, mu.size + 1)
-        (line,) = ax.plot(k, mu, marker="o", label=f"{POLICY_NAMES.get(p, p)} (n={r['n']})")
+        (line,) = ax.plot(
+            k, mu, ls, marker=marker, ms=size, label=f"{POLICY_NAMES.get(p, p)} (n={r['n']})"
+        )
         ax.fill_between(k, mu - sd, mu + sd, color=line.get_color(), alpha=0.2, linewidth=0)
     ax.set_xlabel("planner maneuver index k")
     ax.set_ylabel(r"cumulative $\sum_{i\leq k} \Delta U_i$")
