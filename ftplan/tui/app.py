@@ -19,6 +19,7 @@ from typing import Any
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal
+from textual.css.query import NoMatches
 from textual.widgets import Footer, Static
 
 from ftplan.errors import FtplanError
@@ -410,6 +411,10 @@ class CockpitApp(App[int]):
         return self.listener.link() if self.listener is not None else None
 
     def _tick(self) -> None:
+        with contextlib.suppress(NoMatches):  # shutting down: the panels are already gone
+            self._refresh_panels()
+
+    def _refresh_panels(self) -> None:
         self._stop_after_card()
         if self.listener is not None:
             self.listener.drain()  # frames reach us through the tap; keep the queue empty

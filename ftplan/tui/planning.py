@@ -16,6 +16,7 @@ from enum import StrEnum
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
+from textual.css.query import NoMatches
 from textual.screen import Screen
 from textual.widgets import Footer, ProgressBar, Static
 
@@ -179,8 +180,13 @@ class PlanningScreen(Screen[Card | None]):
     # ---- worker side (another thread): hand everything over with call_from_thread
 
     def _to_ui(self, fn: Callable[..., None], *args: object) -> None:
-        with contextlib.suppress(RuntimeError):  # the cockpit has closed: nobody to tell
-            self.app.call_from_thread(fn, *args)
+        def guarded() -> None:
+            if self.is_mounted:  # the screen may have gone (the director quit mid-plan)
+                fn(*args)
+
+        # RuntimeError: the cockpit has closed, nobody to tell.
+        with contextlib.suppress(RuntimeError, NoMatches):
+            self.app.call_from_thread(guarded)
 
     def _advance(self) -> None:
         adv = Advance(self.sortie, self._step_from_thread, self._progress_from_thread)
