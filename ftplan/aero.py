@@ -131,6 +131,9 @@ class LiftModel:
 # --------------------------------------------------------------------------- fuel
 
 
+MIN_ALTITUDE_SPAN_FT = 2000.0  # below this altitude spread the fuel fit holds b3 = 0
+
+
 @dataclass
 class FuelModel:
     """ln(mdot) = b1 + b2 M + b3 h/10000, mdot in lb/s, h in ft (App. A-2)."""
@@ -141,26 +144,39 @@ class FuelModel:
         b1, b2, b3 = self.beta
         return np.exp(b1 + b2 * np.asarray(mach, float) + b3 * np.asarray(alt_ft, float) / 1e4)
 
-    def fit(self, flow_pps: np.ndarray, mach: np.ndarray, alt_ft: np.ndarray) -> FuelModel:
+    def fit(
+        self,
+        flow_pps: np.ndarray,
+        mach: np.ndarray,
+        alt_ft: np.ndarray,
+        min_alt_span_ft: float = MIN_ALTITUDE_SPAN_FT,
+    ) -> FuelModel:
         """Least squares on the log, tolerant of rank deficiency; returns self.
 
-        The features are centred before numpy's minimum-norm lstsq, so a direction the data does
-        not determine (constant altitude near 15,000 ft, facts.md section 1) gets a zero
-        coefficient rather than an arbitrary split of the intercept; the intercept is then
-        recovered exactly at the data's mean, so predictions at the flown conditions are exact.
-        Non-positive flows (stale readings) are dropped.
+        The features are centred before numpy's minimum-norm lstsq, so a direction the data do
+        not determine gets a zero coefficient rather than an arbitrary split of the intercept;
+        the intercept is then exact at the data's mean, so predictions at the flown conditions
+        are right. The altitude column counts as undetermined unless the data span at least
+        `min_alt_span_ft`: the baseline porpoises all start at 15,000 ft (facts.md section 1),
+        and their few hundred feet of climb and sink would otherwise give an altitude slope
+        fitted to throttle changes within the maneuver (e.g. 16.7 per 10,000 ft from +-500 ft
+        of excursion on the stand-in), absurd anywhere but at 15,000 ft. Non-positive flows
+        (stale readings) are dropped.
         """
         f, m, h = (np.asarray(v, float).ravel() for v in (flow_pps, mach, alt_ft))
         ok = np.isfinite(f) & np.isfinite(m) & np.isfinite(h) & (f > 0.0)
-        f, m, h = f[ok], m[ok], h[ok] / 1e4
+        f, m, h = f[ok], m[ok], h[ok]
         if f.size < 2:
             raise AeroFitError("fuel-flow fit needs at least 2 samples with positive fuel flow")
         y = np.log(f)
-        feats = np.column_stack([m, h])
+        feats = np.column_stack([m, h / 1e4])
         mu = feats.mean(axis=0)
         centred = feats - mu
-        # Scale columns so the rank decision is unit-free; rcond drops numerically constant ones.
-        scale = np.where(np.ptp(centred, axis=0) > 1e-9, np.ptp(centred, axis=0), np.inf)
+        # Scale columns to unit range so the rank decision is unit-free; an undetermined column
+        # is scaled to zero, which lstsq's minimum-norm solution maps to a zero coefficient.
+        span = np.ptp(centred, axis=0)
+        determined = np.array([span[0] > 1e-9, np.ptp(h) >= max(min_alt_span_ft, 1e-9)])
+        scale = np.where(determined, np.where(span > 0, span, 1.0), np.inf)
         coef, *_ = np.linalg.lstsq(centred / scale, y - y.mean(), rcond=1e-8)
         b23 = coef / scale
         b1 = float(y.mean() - b23 @ mu)

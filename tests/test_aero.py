@@ -100,6 +100,20 @@ def test_fuel_fit_with_constant_altitude_is_rank_safe() -> None:
     )
 
 
+def test_fuel_fit_ignores_altitude_wiggle_of_porpoises() -> None:
+    # +-500 ft of climb and sink is not an altitude sweep: no altitude slope is invented.
+    rng = np.random.default_rng(5)
+    mach = rng.choice([0.5, 0.7, 0.9], 300)
+    alt = 15000.0 + rng.uniform(-500, 500, 300)
+    flow = np.exp(0.1 + 1.2 * mach + rng.normal(0, 0.1, 300) + 3.0 * (alt - 15000) / 1e4)
+    fit = FuelModel().fit(flow, mach, alt)
+    assert fit.beta[2] == 0.0
+    # ... and b1, b2 are then ordinary least squares on [1, M] alone.
+    ols, *_ = np.linalg.lstsq(np.column_stack([np.ones(300), mach]), np.log(flow), rcond=None)
+    np.testing.assert_allclose(fit.beta[:2], ols, rtol=1e-10)
+    assert fit.beta[1] == pytest.approx(1.2, abs=0.15)
+
+
 def test_trim_fit_recovers_inverse_qbar_law() -> None:
     qbar = np.array([200.0, 300.0, 450.0, 600.0])
     trim = TrimModel().fit(-0.01 - 8.0 / qbar, qbar)
