@@ -88,7 +88,7 @@ def test_planning_progress(snap_compare, tmp_path):
         slot = sortie.slots()[2]
         deb = Debrief.from_dict(sortie.read_debrief(slot), slot.debrief_path)
         fit = read_mapping(sortie.model_dir / "fit.yaml")
-        screen = PlanningScreen(sortie, run=False)
+        screen = PlanningScreen(sortie, run=False, clock=app.clock)
         app.push_screen(screen)
         await pilot.pause()
         screen.set_step(0, StepView("update", StepState.DONE, update_detail(deb)))

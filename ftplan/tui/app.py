@@ -360,7 +360,7 @@ class CockpitApp(App[int]):
 
     def run_planning(self) -> None:
         assert self.sortie is not None
-        self.push_screen(PlanningScreen(self.sortie), self._planning_done)
+        self.push_screen(PlanningScreen(self.sortie, clock=self.clock), self._planning_done)
 
     def _planning_done(self, card: Card | None) -> None:
         self.load_card()

@@ -51,13 +51,16 @@ class StepView:
 STEP_NAMES = ("update", "fit-baseline", "plan", "next card")
 
 
-def steps_renderable(steps: list[StepView]) -> Text:
+def steps_renderable(steps: list[StepView], elapsed: dict[int, float] | None = None) -> Text:
+    """One line per step; a running step shows how long it has run (fits can take minutes)."""
     text = Text()
     for i, s in enumerate(steps):
         style = {"running": "bold", "failed": "bold red", "skipped": "dim"}.get(s.state.value, "")
         text.append(f" {_MARK[s.state]} {s.name:<13}", style=style)
         text.append(f"{s.state.value:<8} ", style=style)
         text.append(s.detail)
+        if s.state is StepState.RUNNING and elapsed and i in elapsed:
+            text.append(f"  ({elapsed[i]:.0f} s)", style="dim")
         if i < len(steps) - 1:
             text.append("\n")
     return text
@@ -156,6 +159,7 @@ class PlanningScreen(Screen[Card | None]):
         self._run = run
         self._clock = clock
         self._last_progress = 0.0
+        self._started: dict[int, float] = {}  # clock() when each step began running
         self._lock = threading.Lock()
 
     def compose(self) -> ComposeResult:
@@ -171,6 +175,7 @@ class PlanningScreen(Screen[Card | None]):
 
     def on_mount(self) -> None:
         self._show_progress(False)  # until the planner runs (baseline cards need none)
+        self.set_interval(1.0, self._redraw_steps)
         if self._run:
             # A daemon thread, not a Textual worker: quitting mid-fit must not wait minutes for
             # it (every sortie write is atomic, so an abandoned step leaves the folder intact).
@@ -218,11 +223,18 @@ class PlanningScreen(Screen[Card | None]):
         self.query_one("#plan-progress-label", Static).display = on
         self.query_one("#plan-progress", ProgressBar).display = on
 
+    def _redraw_steps(self) -> None:
+        now = self._clock()
+        elapsed = {i: now - t0 for i, t0 in self._started.items()}
+        self.query_one("#plan-steps", Static).update(steps_renderable(self.steps, elapsed))
+
     def set_step(self, i: int, view: StepView) -> None:
+        if view.state is StepState.RUNNING:
+            self._started.setdefault(i, self._clock())
         self.steps[i] = view
         if i == 2 and view.state is StepState.RUNNING:
             self._show_progress(True)
-        self.query_one("#plan-steps", Static).update(steps_renderable(self.steps))
+        self._redraw_steps()
 
     def set_progress(self, done: int, total: int) -> None:
         self._show_progress(True)
@@ -245,7 +257,7 @@ class PlanningScreen(Screen[Card | None]):
         for i, s in enumerate(self.steps):
             if s.state is StepState.RUNNING:
                 self.steps[i] = replace(s, state=StepState.FAILED)
-        self.query_one("#plan-steps", Static).update(steps_renderable(self.steps))
+        self._redraw_steps()
         self.query_one("#plan-status", Static).update(
             f"FAILED: {message} — press enter to return (nothing was lost)"
         )
