@@ -140,10 +140,10 @@ def _wivr(
     ct -= v.T @ w
     # Each candidate's distinct states and their multiplicities, in one 1-D unique.
     owner = np.repeat(np.arange(sizes.size), sizes)
-    pairs, counts = np.unique(owner * u + inverse, return_counts=True)
+    pairs, multiplicity = np.unique(owner * u + inverse, return_counts=True)
     bounds = np.searchsorted(pairs, np.arange(sizes.size + 1) * u)
     groups = [
-        (pairs[lo:hi] - a * u, counts[lo:hi])
+        (pairs[lo:hi] - a * u, multiplicity[lo:hi])
         for a, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))
     ]
     # Posterior covariance among the distinct states: all of it in one gemm when |U| is small

@@ -116,7 +116,7 @@ def test_mcts_is_seeded_deterministic_and_reports_progress(settings, candidates,
     assert [r["n"] for r in a.rationale["candidates"]] == [
         r["n"] for r in b.rationale["candidates"]
     ]
-    assert calls[-1] == (680, 680) and len(calls) == 68
+    assert calls[0] == (0, 680) and calls[-1] == (680, 680) and len(calls) == 69
     assert all(t == 680 for _, t in calls) and [d for d, _ in calls] == sorted(d for d, _ in calls)
     rows = a.rationale["candidates"]
     assert sum(r["n"] for r in rows) == 680 and min(r["n"] for r in rows) >= 1

@@ -170,12 +170,17 @@ class Planner(ABC):
         progress: ProgressFn | None = None,
     ) -> PlanResult:
         t0 = time.perf_counter()
+        report_progress(progress, 0, self.budget(len(candidates)))  # wIVR runs first
         problem = SearchProblem.from_belief(belief, grid, weights, candidates, self.settings)
         t_acq = time.perf_counter() - t0
         result = self.choose(problem, state, candidates, progress)
         result.rationale["wall_time_s"] = time.perf_counter() - t0
         result.rationale["acquisition_time_s"] = t_acq
         return result
+
+    def budget(self, n_candidates: int) -> int:
+        """Total the progress callback counts up to (simulations for MCTS, else 1)."""
+        return 1
 
     @abstractmethod
     def choose(

@@ -67,12 +67,14 @@ class MCTSPlanner(Planner):
         terms = problem.reward_terms(var, fuel, mach)
         return _Node(var, fuel, mach, terms["total"], terms["fuel_lb"])
 
+    def budget(self, n_candidates: int) -> int:
+        return self.settings.mcts.simulations_per_action * n_candidates
+
     def search(
         self, problem: SearchProblem, state: PlanningState, progress: ProgressFn | None = None
     ) -> SearchOutcome:
-        m = self.settings.mcts
         rng = np.random.default_rng(self.seed)
-        total = m.simulations_per_action * problem.n_actions
+        total = self.budget(problem.n_actions)
         root = self._node(problem, problem.var_root, state.fuel_remaining_lb, state.mach)
         for k in range(1, total + 1):
             self._simulate(problem, root, 0, rng)
