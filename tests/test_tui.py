@@ -603,3 +603,47 @@ def test_ui_answers_keys_while_the_planner_runs(tmp_path, settings, monkeypatch)
             assert "PLANNED 1/" in _card_text(app)
 
     asyncio.run(run())
+
+
+@pytest.mark.slow
+def test_third_baseline_accept_runs_fit_baseline_and_plan_from_the_same_screen(tmp_path):
+    """Accepting the third baseline's debrief: update → fit-baseline → plan (MCTS, progress) →
+    the first planned card, all on the one update-and-plan screen."""
+    src = SAMPLES / "planned"
+    if not src.exists():
+        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
+    d = tmp_path / "planned"
+    shutil.copytree(src, d)
+    # Back to "third baseline recorded, not yet updated": drop what update/fit/plan wrote.
+    for sub in ("model", "plans"):
+        shutil.rmtree(d / sub)
+        (d / sub).mkdir()
+    shutil.rmtree(d / "maneuvers" / "04_planned")
+    (d / "maneuvers" / "03_baseline" / "debrief.yaml").unlink()
+    # A shorter hyperparameter search keeps the test in seconds; the flow is what is tested.
+    cfg = d / "config.yaml"
+    cfg.write_text(re.sub(r"max_iterations: \d+", "max_iterations: 150", cfg.read_text()))
+    assert Sortie.load(d).phase is Phase.UPDATE
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            assert "baseline 3/3" in app.screen.view.title
+            await pilot.press("a")
+            await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
+            screen = app.screen
+            await _until(pilot, lambda: screen.finished, timeout=180)
+            assert screen.failed is None, screen.failed
+            states = [s.state.value for s in screen.steps]
+            assert states == ["done", "done", "done", "done"]
+            assert "U0" in screen.steps[1].detail
+            bar = screen.query_one("#plan-progress")
+            assert bar.display and bar.total > 1 and bar.progress == bar.total
+            await pilot.press("enter")
+            await pilot.pause()
+            assert "PLANNED 1/" in _card_text(app)
+            assert app.query_one("#card", CardPanel).view.why is not None  # J_acq, Q, visits
+
+    asyncio.run(run())
+    assert Sortie.load(d).phase is Phase.FLY
