@@ -123,6 +123,10 @@ def _wivr(
     if sizes.min() == 0:
         raise NumericalError("a candidate trajectory has no states")
     allz = np.vstack(scaled)
+    if not np.all(np.isfinite(allz)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(allz), axis=1))[0])
+        owner_bad = int(np.searchsorted(np.cumsum(sizes), bad, side="right"))
+        raise NumericalError(f"candidate {owner_bad} has non-finite states (check the aero fit)")
     first, inverse = _distinct_rows(np.round(allz / _MERGE_RESOLUTION))
     zu = allz[first]
     u = zu.shape[0]

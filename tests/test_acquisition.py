@@ -18,7 +18,7 @@ from ftplan.acquisition import (
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.belief.gp import GPBelief
-from ftplan.errors import ConfigError
+from ftplan.errors import ConfigError, NumericalError
 from ftplan.maneuvers import action_space, synthesize
 
 MODELS = AeroModels(
@@ -126,3 +126,12 @@ def test_j_acq_is_the_drop_in_weighted_uncertainty(settings, candidates, belief)
     )
     drop = uncertainty(belief, grid, w) - uncertainty(after, grid, w)
     assert j_acq(dvar, w)[a] == pytest.approx(drop, rel=1e-9)
+
+
+def test_non_finite_candidate_states_are_named(settings, belief) -> None:
+    grid = evaluation_grid(settings, MODELS)
+    good = belief.x[:5]
+    bad = belief.x[:5].copy()
+    bad[2, 6] = np.nan
+    with pytest.raises(NumericalError, match="candidate 1 has non-finite states"):
+        variance_reductions(belief, [good, bad, good], grid)
