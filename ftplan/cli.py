@@ -249,7 +249,7 @@ def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> Any:
     summary = fly_on_standin(sortie, standin, realtime=realtime, force=force)
     out.print(
         f"recorded {summary.frames} frames, {summary.duration_s:.1f} s of data in "
-        f"{time.monotonic() - t0:.1f} s → {summary.path}"
+        f"{time.monotonic() - t0:.1f} s → {sortie.path / summary.path}"
     )
     out.print(f"next: [b]ftplan update {sortie.path}[/]")
     return summary
@@ -297,7 +297,9 @@ def _fly_xplane_headless(
         summary = rec.close(reason)
     finally:
         listener.stop()
-    out.print(f"saved {summary.frames} frames ({summary.duration_s:.1f} s) → {summary.path}")
+    out.print(
+        f"saved {summary.frames} frames ({summary.duration_s:.1f} s) → {sortie.path / summary.path}"
+    )
     if summary.frames < 2:
         out.print(
             "[yellow]almost nothing was received: is X-Plane's data output set to this "

@@ -73,7 +73,7 @@ class RecordingSummary:
     started: str
     ended: str
     reason: str  # complete | duration | interrupted | stopped | discarded
-    path: str
+    path: str  # telemetry CSV, relative to the sortie folder
     problems: tuple[str, ...] = ()  # what the stand-in's pilot reports (e.g. peak not reached)
 
 
@@ -217,7 +217,7 @@ class ManeuverRecording:
                 started=self.started,
                 ended=now_iso(),
                 reason=reason,
-                path=str(self.slot.telemetry_path),
+                path=str(self.slot.telemetry_path.relative_to(self.sortie.path)),
                 problems=tuple(problems),
             )
         atomic_write_yaml(self.slot.recording_path, self.summary)
