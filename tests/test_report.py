@@ -139,3 +139,18 @@ def test_summary_json_structure_and_welch_pairs(tmp_path):
     paths = write_figures(s, tmp_path / "fig")
     assert [p.suffix for p in paths] == [".png", ".svg"]
     assert paths[0].read_bytes()[:4] == b"\x89PNG" and b"<svg" in paths[1].read_bytes()[:500]
+
+
+def test_example_sortie_reports():
+    """sorties/example (an MCTS sortie flown on the stand-in) loads and reports as committed."""
+    from pathlib import Path
+
+    from ftplan.report import build_report
+
+    example = Path(__file__).resolve().parent.parent / "sorties" / "example"
+    rep = build_report([example])
+    (m,) = rep.metrics
+    assert m.policy == "mcts" and m.k == 7 and m.has_truth
+    assert m.du_tot == pytest.approx(sum(m.du)) and 0 < m.du_tot < 1
+    assert m.fuel_lb > 0 and m.du_per_fuel == pytest.approx(m.du_tot / m.fuel_lb)
+    assert "total" in rep.text()

@@ -182,3 +182,10 @@ def test_status_lines(fitted):
     st = wf.status(Sortie.load(fitted[0]))
     assert st.phase == "plan" and st.baseline_done == 3 and st.planned_total == 2
     assert len(st.cards) == 3 and all("[updated]" in c for c in st.cards)
+
+
+def test_acquisition_recomputed_from_the_example_sortie():
+    from pathlib import Path
+
+    example = Sortie.load(Path(__file__).resolve().parent.parent / "sorties" / "example")
+    _check_acquisition_from_folder(example, index=10)

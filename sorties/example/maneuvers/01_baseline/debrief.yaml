@@ -1,0 +1,33 @@
+index: 1
+kind: baseline
+label: M0.50  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 78
+duration_s: 15.399999380111694
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.07249518491838287
+nz_max_error_g: 0.1940118312835688
+align_lag_s: 0.20000000000000107
+nz_peak_g: 1.9661340713500977
+nz_min_g: -1.0737141370773315
+mach_target: 0.5
+mach_mean: 0.5066822228523401
+mach_max_dev: 0.034428298473358154
+fuel_start_lb: 4998.22265625
+fuel_end_lb: 4988.2431640625
+fuel_burned_lb: 9.9794921875
+fuel_since_previous_lb: null
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

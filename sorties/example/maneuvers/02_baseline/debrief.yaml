@@ -1,0 +1,33 @@
+index: 2
+kind: baseline
+label: M0.70  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.7
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 81
+duration_s: 16.0
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.0644067996631199
+nz_max_error_g: 0.17284767627716136
+align_lag_s: 0.6000000000000014
+nz_peak_g: 2.0210962295532227
+nz_min_g: -0.9364946484565735
+mach_target: 0.7
+mach_mean: 0.701151705082552
+mach_max_dev: 0.0038958668708801714
+fuel_start_lb: 4919.169921875
+fuel_end_lb: 4907.3447265625
+fuel_burned_lb: 11.8251953125
+fuel_since_previous_lb: 80.8984375
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

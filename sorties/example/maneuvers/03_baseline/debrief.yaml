@@ -1,0 +1,33 @@
+index: 3
+kind: baseline
+label: M0.90  +2.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.9
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 2.0
+  g_min: -1.0
+source: sim
+samples: 78
+duration_s: 15.400001525878906
+card_duration_s: 15.0
+gaps: 0
+nz_rms_error_g: 0.048208299222167066
+nz_max_error_g: 0.09875606298446549
+align_lag_s: 0.40000000000000124
+nz_peak_g: 1.9559746980667114
+nz_min_g: -0.8601526618003845
+mach_target: 0.9
+mach_mean: 0.8990258077780405
+mach_max_dev: 0.0017037034034729226
+fuel_start_lb: 4817.1279296875
+fuel_end_lb: 4798.4716796875
+fuel_burned_lb: 18.65625
+fuel_since_previous_lb: 108.873046875
+cm_method: null
+n_train: null
+U: null
+U0: null
+dU: null
+cum_dU: null
+true_rmse: null

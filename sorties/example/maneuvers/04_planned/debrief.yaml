@@ -1,0 +1,33 @@
+index: 4
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 97
+duration_s: 19.199996948242188
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.08404878847876851
+nz_max_error_g: 0.21106754541397077
+align_lag_s: 0.15000000000000102
+nz_peak_g: 3.0438458919525146
+nz_min_g: -1.001341462135315
+mach_target: 0.5
+mach_mean: 0.5007541947758075
+mach_max_dev: 0.005685925483703613
+fuel_start_lb: 4784.74072265625
+fuel_end_lb: 4704.14599609375
+fuel_burned_lb: 80.5947265625
+fuel_since_previous_lb: 94.32568359375
+cm_method: moment
+n_train: 334
+U: 7.493997869587701e-05
+U0: 9.533062783415874e-05
+dU: 0.2138939981991326
+cum_dU: 0.2138939981991326
+true_rmse: 0.05220753631304369

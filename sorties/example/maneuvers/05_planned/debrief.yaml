@@ -1,0 +1,33 @@
+index: 5
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 100
+duration_s: 19.800003051757812
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.0575181147264762
+nz_max_error_g: 0.14346978664398247
+align_lag_s: 0.4500000000000013
+nz_peak_g: 2.96478009223938
+nz_min_g: -0.9567753076553345
+mach_target: 0.5
+mach_mean: 0.5003156045079231
+mach_max_dev: 0.004890024662017822
+fuel_start_lb: 4692.21728515625
+fuel_end_lb: 4614.28759765625
+fuel_burned_lb: 77.9296875
+fuel_since_previous_lb: 89.8583984375
+cm_method: moment
+n_train: 434
+U: 6.919083663890325e-05
+U0: 9.533062783415874e-05
+dU: 0.06030739739777244
+cum_dU: 0.27420139559690504
+true_rmse: 0.05217472146696482

@@ -1,0 +1,33 @@
+index: 6
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 96
+duration_s: 19.0
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.05893642849423588
+nz_max_error_g: 0.1250262022018429
+align_lag_s: -0.049999999999999156
+nz_peak_g: 2.944545269012451
+nz_min_g: -1.004529356956482
+mach_target: 0.5
+mach_mean: 0.5009557831411561
+mach_max_dev: 0.005266368389129639
+fuel_start_lb: 4602.95361328125
+fuel_end_lb: 4535.91552734375
+fuel_burned_lb: 67.0380859375
+fuel_since_previous_lb: 78.3720703125
+cm_method: moment
+n_train: 530
+U: 6.533775420494457e-05
+U0: 9.533062783415874e-05
+dU: 0.04041809564772481
+cum_dU: 0.31461949124462985
+true_rmse: 0.05214191960636656

@@ -1,0 +1,33 @@
+index: 7
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 98
+duration_s: 19.399993896484375
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.11906456132307096
+nz_max_error_g: 0.33022468090057355
+align_lag_s: 0.15000000000000102
+nz_peak_g: 2.951289415359497
+nz_min_g: -1.0630760192871094
+mach_target: 0.5
+mach_mean: 0.5056206462334614
+mach_max_dev: 0.010223329067230225
+fuel_start_lb: 4527.23388671875
+fuel_end_lb: 4455.90771484375
+fuel_burned_lb: 71.326171875
+fuel_since_previous_lb: 80.0078125
+cm_method: moment
+n_train: 628
+U: 6.16019958077583e-05
+U0: 9.533062783415874e-05
+dU: 0.03918738900665959
+cum_dU: 0.3538068802512894
+true_rmse: 0.05212686021581631

@@ -1,0 +1,33 @@
+index: 8
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 97
+duration_s: 19.20001220703125
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.07543515819878083
+nz_max_error_g: 0.2137301445007318
+align_lag_s: 0.15000000000000102
+nz_peak_g: 3.0185623168945312
+nz_min_g: -1.0317516326904297
+mach_target: 0.5
+mach_mean: 0.5072172407022456
+mach_max_dev: 0.011753976345062256
+fuel_start_lb: 4447.9775390625
+fuel_end_lb: 4377.7119140625
+fuel_burned_lb: 70.265625
+fuel_since_previous_lb: 78.19580078125
+cm_method: moment
+n_train: 725
+U: 5.937864259952352e-05
+U0: 9.533062783415874e-05
+dU: 0.023322548678716543
+cum_dU: 0.37712942893000595
+true_rmse: 0.052108257227985906

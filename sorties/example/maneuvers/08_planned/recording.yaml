@@ -1,0 +1,11 @@
+index: 8
+kind: planned
+maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
+source: sim
+frames: 97
+duration_s: 19.20001220703125
+started: '2026-12-12T13:58:13Z'
+ended: '2026-12-12T13:58:13Z'
+reason: complete
+path: maneuvers/08_planned/telemetry.csv
+problems: []

@@ -1,0 +1,33 @@
+index: 9
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 104
+duration_s: 20.600006103515625
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.13964559848791297
+nz_max_error_g: 0.3147061824798594
+align_lag_s: 0.9500000000000017
+nz_peak_g: 3.057957172393799
+nz_min_g: -1.0356347560882568
+mach_target: 0.5
+mach_mean: 0.5019703008807622
+mach_max_dev: 0.007102489471435547
+fuel_start_lb: 4369.12646484375
+fuel_end_lb: 4283.638671875
+fuel_burned_lb: 85.48779296875
+fuel_since_previous_lb: 94.0732421875
+cm_method: moment
+n_train: 829
+U: 5.7368792716531845e-05
+U0: 9.533062783415874e-05
+dU: 0.02108293975036119
+cum_dU: 0.39821236868036713
+true_rmse: 0.05209344078125501

@@ -1,0 +1,11 @@
+index: 9
+kind: planned
+maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
+source: sim
+frames: 104
+duration_s: 20.600006103515625
+started: '2026-12-12T13:58:14Z'
+ended: '2026-12-12T13:58:14Z'
+reason: complete
+path: maneuvers/09_planned/telemetry.csv
+problems: []

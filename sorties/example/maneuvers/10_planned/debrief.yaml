@@ -1,0 +1,33 @@
+index: 10
+kind: planned
+label: M0.50  +3.0/-1.0 g  0.5/-0.5 g/s
+maneuver:
+  mach: 0.5
+  gdot_up: 0.5
+  gdot_down: -0.5
+  g_peak: 3.0
+  g_min: -1.0
+source: sim
+samples: 100
+duration_s: 19.79998779296875
+card_duration_s: 19.0
+gaps: 0
+nz_rms_error_g: 0.13106070275114956
+nz_max_error_g: 0.30654919147491366
+align_lag_s: 0.5000000000000013
+nz_peak_g: 3.008755683898926
+nz_min_g: -1.0374037027359009
+mach_target: 0.5
+mach_mean: 0.4968597131967545
+mach_max_dev: 0.008186399936676025
+fuel_start_lb: 4271.16357421875
+fuel_end_lb: 4194.1865234375
+fuel_burned_lb: 76.97705078125
+fuel_since_previous_lb: 89.4521484375
+cm_method: moment
+n_train: 929
+U: 5.5843903511282054e-05
+U0: 9.533062783415874e-05
+dU: 0.01599579526427282
+cum_dU: 0.41420816394463994
+true_rmse: 0.05208608629471802
