@@ -647,3 +647,26 @@ def test_third_baseline_accept_runs_fit_baseline_and_plan_from_the_same_screen(t
 
     asyncio.run(run())
     assert Sortie.load(d).phase is Phase.FLY
+
+
+def test_why_table_matches_the_plans_rationale_file():
+    import json
+
+    from ftplan.tui.card import load_why, why_renderable
+
+    src = SAMPLES / "planned"
+    if not src.exists():
+        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
+    sortie = Sortie.load(src)
+    card = sortie.read_card(sortie.slots()[-1])
+    raw = json.loads((sortie.plan_dir(card.index) / "rationale.json").read_text())
+    by_id = {c["id"]: c for c in raw["candidates"]}
+    why = load_why(sortie, card)
+    assert why is not None and why.policy == "mcts" and why.simulations == raw["simulations"]
+    assert why.chosen == by_id[card.maneuver.id]
+    assert why.runner_up == by_id[raw["runner_up"]]
+    best_first = sorted(by_id, key=lambda k: -by_id[k]["j_acq"])
+    assert why.jacq_rank[card.maneuver.id] == best_first.index(card.maneuver.id) + 1
+    text = plain(why_renderable(why), width=40)
+    assert f"{why.chosen['n']}" in text and "visits" in text and "Q" in text
+    assert f"{why.chosen['j_acq']:.3g}" in text and f"{why.runner_up['j_acq']:.3g}" in text

@@ -50,6 +50,11 @@ def test_card_planned_with_rationale_120x32(snap_compare, tmp_path):
     assert snap_compare(app, terminal_size=(120, 32))
 
 
+def test_card_planned_80x24(snap_compare, tmp_path):
+    app = CockpitApp(_copy("planned", tmp_path), live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(80, 24))
+
+
 def test_recording_with_live_nz(snap_compare, tmp_path):
     clock = FrozenClock()
     app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=clock)

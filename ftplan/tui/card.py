@@ -22,6 +22,9 @@ class WhyView:
     simulations: int | None
     chosen: dict[str, Any]  # one entry of rationale.json "candidates" (j_acq, q, n, fuel_lb)
     runner_up: dict[str, Any] | None
+    n_candidates: int = 0
+    jacq_rank: dict[str, int] | None = None  # candidate id -> rank by J_acq (1 = highest)
+    fixed_step: int | None = None  # the fixed policy's position in its card (0-based)
 
 
 def load_why(sortie: Sortie, card: Card) -> WhyView | None:
@@ -38,11 +41,17 @@ def load_why(sortie: Sortie, card: Card) -> WhyView | None:
     if chosen is None:
         return None
     sims = r.get("simulations")
+    scored = [c for c in by_id.values() if isinstance(c.get("j_acq"), (int, float))]
+    ranked = sorted(scored, key=lambda c: -float(c["j_acq"]))
+    step = r.get("card_step")
     return WhyView(
         policy=str(r.get("policy", sortie.policy)),
-        simulations=int(sims) if isinstance(sims, (int, float)) else None,
+        simulations=int(sims) if isinstance(sims, (int, float)) and sims > 0 else None,
         chosen=chosen,
         runner_up=by_id.get(r.get("runner_up")),
+        n_candidates=len(by_id),
+        jacq_rank={c["id"]: i + 1 for i, c in enumerate(ranked)},
+        fixed_step=int(step) if isinstance(step, int) else None,
     )
 
 
@@ -51,8 +60,19 @@ def _cell(c: dict[str, Any] | None, key: str, fmt: str) -> str:
     return format(v, fmt) if isinstance(v, (int, float)) else "n/a"
 
 
+def _rank(why: WhyView, c: dict[str, Any] | None) -> str:
+    if c is None or not why.jacq_rank or c.get("id") not in why.jacq_rank:
+        return "n/a"
+    return f"{why.jacq_rank[c['id']]}/{why.n_candidates}"
+
+
 def why_renderable(why: WhyView) -> RenderableType:
-    title = f"why ({why.policy}" + (f", {why.simulations} simulations)" if why.simulations else ")")
+    if why.simulations:
+        title = f"why ({why.policy}, {why.simulations} simulations)"
+    elif why.fixed_step is not None:
+        title = f"why (fixed card, entry {why.fixed_step + 1})"
+    else:
+        title = f"why ({why.policy})"
     t = Table.grid(padding=(0, 1))
     t.add_column(style="bold", min_width=8)
     t.add_column(justify="right")
@@ -64,10 +84,14 @@ def why_renderable(why: WhyView) -> RenderableType:
         ("visits", "n", "d"),
         ("fuel lb", "fuel_lb", ",.0f"),
     ):
-        t.add_row(label, _cell(why.chosen, key, fmt), _cell(why.runner_up, key, fmt))
+        cells = (_cell(why.chosen, key, fmt), _cell(why.runner_up, key, fmt))
+        if cells != ("n/a", "n/a"):  # greedy and fixed have no Q or visit counts
+            t.add_row(label, *cells)
+        if key == "j_acq":
+            t.add_row("rank", _rank(why, why.chosen), _rank(why, why.runner_up))
     parts: list[RenderableType] = [Text(title, style="bold"), t]
     if why.runner_up is not None:
-        parts.append(Text(f"runner-up {why.runner_up.get('id', '?')}", style="dim"))
+        parts.append(Text(f"vs {why.runner_up.get('id', '?')}", style="dim"))
     return Group(*parts)
 
 
@@ -84,12 +108,13 @@ class CardView:
 
 
 def card_renderable(view: CardView) -> RenderableType:
+    # The sortie and policy are in the title bar; the card starts with its phase.
     head = Table.grid(padding=(0, 1))
     head.add_column(style="bold")
     head.add_column()
-    head.add_row("sortie", f"{view.sortie}  ({view.policy})")
     card = view.card
     if card is None:
+        head.add_row("sortie", f"{view.sortie}  ({view.policy})")
         head.add_row("phase", view.status or "no card")
         return head
     head.add_row("phase", f"{card.kind.upper()} {card.k}/{card.total}  (card {card.index})")
@@ -111,7 +136,7 @@ def card_renderable(view: CardView) -> RenderableType:
     else:
         body.add_row("fuel", f"{card.expected_fuel_lb:,.0f}", "lb")
 
-    parts: list[RenderableType] = [head, Text(""), body]
+    parts: list[RenderableType] = [head, body]
     if view.why is not None:
         parts += [Text(""), why_renderable(view.why)]
     elif card.rationale or card.kind == "planned":
