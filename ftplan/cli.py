@@ -536,9 +536,16 @@ def sim(
     port: Annotated[
         int, typer.Option(help="UDP port of the listener (ftplan fly --port).")
     ] = 49003,
-    realtime: Annotated[float, typer.Option(help="Speed vs the wall clock (1 = real time).")] = 1.0,
+    realtime: Annotated[
+        float,
+        typer.Option(min=0.0, help="Speed vs the wall clock (1 = real time, 0 = flat out)."),
+    ] = 1.0,
     seed: Annotated[int, typer.Option(help="Pilot noise seed.")] = 0,
     config: Annotated[Path | None, typer.Option(help="Settings file.")] = None,
+    hold_after: Annotated[
+        float | None,
+        typer.Option(help="Seconds of level flight after the last card (default: until Ctrl-C)."),
+    ] = None,
 ) -> None:
     """Run the JSBSim F-16 stand-in as a standalone process that looks like X-Plane.
 
@@ -558,7 +565,19 @@ def sim(
         settings = load_settings(config)
         cards = list(settings.baseline)
     out.print(f"stand-in: flying {len(cards)} card(s), sending to {host}:{port} at {realtime:g}x")
-    serve(cards, host=host, port=port, realtime=realtime, seed=seed, settings=settings)
+    try:
+        serve(
+            cards,
+            host=host,
+            port=port,
+            realtime=realtime or None,
+            seed=seed,
+            settings=settings,
+            on_event=lambda msg: out.print(msg, markup=False),
+            hold_after_s=hold_after,
+        )
+    except KeyboardInterrupt:
+        out.print("stand-in stopped")
 
 
 def main() -> None:  # pragma: no cover - console entry point alternative

@@ -164,3 +164,24 @@ def test_fly_on_the_standin_then_update(tmp_path):
     d = json.loads(r.stdout)
     assert d["index"] == 1 and d["dU"] is None and d["nz_rms_error_g"] < 0.3
     assert "ftplan fly" in _run("status", tmp_path / "s").stdout  # baseline 2 next
+
+
+@pytest.mark.slow
+def test_sim_command_looks_like_xplane(tmp_path):
+    """`ftplan sim` flies a card and streams X-Plane DATA that the listener decodes."""
+    from ftplan.telemetry.listener import Listener
+
+    _run("new", tmp_path / "s", "--source", "xplane")
+    frames = []
+    with Listener("127.0.0.1", 0) as listener:
+        listener.subscribe(frames.append)
+        r = _run("sim", tmp_path / "s", "--port", listener.port, "--realtime", "0",
+                 "--hold-after", "0")  # fmt: skip
+        import time
+
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and len(frames) < 100:
+            time.sleep(0.05)
+    assert r.exit_code == 0, r.stderr
+    assert "porpoise" in r.stdout
+    assert len(frames) > 100 and all(0.3 < f["mach"] < 0.7 for f in frames[-20:])
