@@ -431,6 +431,8 @@ def report(
     from ftplan.report import build_report, write_figures
 
     rep = build_report(sortie_dirs)
+    for line in rep.skipped:
+        typer.echo(f"ftplan: skipped {line}", err=True)
     paths = write_figures(rep.summary, figures) if figures is not None else []
     if json_out:
         _print_json({**rep.summary, "figures": [str(p) for p in paths]})

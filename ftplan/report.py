@@ -27,24 +27,40 @@ POLICY_ORDER = ("mcts", "greedy", "fixed")
 POLICY_NAMES = {"mcts": "MCTS-wIVR", "greedy": "Greedy-wIVR", "fixed": "Fixed card"}
 
 
-def find_sorties(paths: Iterable[str | Path]) -> list[Path]:
-    """Each path is a sortie folder, or a folder of sortie folders (a campaign's OUT)."""
-    out: list[Path] = []
+def find_sorties(paths: Iterable[str | Path]) -> list[tuple[Path, bool]]:
+    """(sortie folder, named directly) for each path: a sortie folder, or a folder of sortie
+    folders (a campaign's OUT)."""
+    out: list[tuple[Path, bool]] = []
     for p in map(Path, paths):
         if (p / "sortie.yaml").exists():
-            out.append(p)
+            out.append((p, True))
         elif p.is_dir():
             found = sorted(q for q in p.iterdir() if (q / "sortie.yaml").exists())
             if not found:
                 raise SortieError(f"{p}: neither a sortie folder nor a folder of sorties")
-            out.extend(found)
+            out.extend((q, False) for q in found)
         else:
             raise SortieError(f"{p}: no such sortie folder")
     return out
 
 
-def load_metrics(paths: Iterable[str | Path]) -> list[SortieMetrics]:
-    return [SortieMetrics.from_sortie(Sortie.load(p)) for p in find_sorties(paths)]
+def load_metrics(
+    paths: Iterable[str | Path], skipped: list[str] | None = None
+) -> list[SortieMetrics]:
+    """Metrics of every sortie. A sortie found inside a folder of sorties that has no metrics
+    yet (not fitted, or broken) is left out and named in `skipped`; one named directly fails."""
+    out = []
+    for p, direct in find_sorties(paths):
+        try:
+            out.append(SortieMetrics.from_sortie(Sortie.load(p)))
+        except SortieError as e:
+            if direct:
+                raise
+            if skipped is not None:
+                skipped.append(f"{p.name}: {e}")
+    if not out:
+        raise SortieError("no sortie with metrics to report (run fit-baseline first)")
+    return out
 
 
 def _metric_value(m: SortieMetrics, metric: str) -> float | None:
@@ -351,6 +367,7 @@ def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
 class Report:
     metrics: list[SortieMetrics]
     summary: dict[str, Any]
+    skipped: tuple[str, ...] = ()
 
     def renderables(self) -> list[Any]:
         if len(self.metrics) == 1:
@@ -377,5 +394,8 @@ class _Null:
 
 
 def build_report(paths: Iterable[str | Path]) -> Report:
-    metrics = load_metrics(paths)
-    return Report(metrics, summarize(metrics))
+    skipped: list[str] = []
+    metrics = load_metrics(paths, skipped)
+    summary = summarize(metrics)
+    summary["skipped"] = skipped
+    return Report(metrics, summary, tuple(skipped))

@@ -154,3 +154,18 @@ def test_example_sortie_reports():
     assert m.du_tot == pytest.approx(sum(m.du)) and 0 < m.du_tot < 1
     assert m.fuel_lb > 0 and m.du_per_fuel == pytest.approx(m.du_tot / m.fuel_lb)
     assert "total" in rep.text()
+
+
+def test_folder_of_sorties_skips_unfitted_ones(tmp_path, settings):
+    import shutil
+    from pathlib import Path
+
+    from ftplan.report import build_report
+    from ftplan.sortie import Sortie
+
+    shutil.copytree(Path(__file__).resolve().parent.parent / "sorties" / "example", tmp_path / "a")
+    Sortie.create(tmp_path / "b", "greedy", settings)
+    rep = build_report([tmp_path])
+    assert [m.name for m in rep.metrics] == ["a"]
+    assert len(rep.skipped) == 1 and rep.skipped[0].startswith("b:")
+    assert rep.summary["skipped"] == list(rep.skipped)
