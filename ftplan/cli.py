@@ -63,7 +63,11 @@ def _friendly(fn: F) -> F:
             )
             raise typer.Exit(2) from None
         except KeyboardInterrupt:
-            typer.echo("ftplan: interrupted", err=True)
+            typer.echo(
+                "ftplan: interrupted (anything recorded is saved; `ftplan status DIR` tells "
+                "what comes next)",
+                err=True,
+            )
             raise typer.Exit(130) from None
 
     return wrapper  # type: ignore[return-value]
