@@ -185,3 +185,32 @@ def test_sim_command_looks_like_xplane(tmp_path):
     assert r.exit_code == 0, r.stderr
     assert "porpoise" in r.stdout
     assert len(frames) > 100 and all(0.3 < f["mach"] < 0.7 for f in frames[-20:])
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_fly_saves_what_it_has(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    _run("new", tmp_path / "s", "--source", "sim")
+    code = "from ftplan.cli import app; app(prog_name='ftplan')"
+    p = subprocess.Popen(
+        [sys.executable, "-c", code, "fly", str(tmp_path / "s"), "--no-tui", "--realtime", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # a shell may ignore it
+    )
+    csv = tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv"
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (not csv.exists() or csv.stat().st_size < 2000):
+        time.sleep(0.1)  # wait until the porpoise is being recorded
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130 and "Traceback" not in err and "interrupted" in err
+    rec = json.loads(_run("status", tmp_path / "s", "--json").stdout)
+    assert rec["phase"] == "update"
+    summary = (tmp_path / "s" / "maneuvers" / "01_baseline" / "recording.yaml").read_text()
+    assert "reason: interrupted" in summary and len(csv.read_text().splitlines()) > 5
