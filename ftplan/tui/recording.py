@@ -149,14 +149,13 @@ class RecordingPanel(Static):
 
     def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
         super().__init__("", id=id, classes=classes)
-        self.view = RecordingView(RecState.IDLE)
+        self.view: RecordingView | None = None  # None until first shown
         self.key_hint: Callable[[RecState], str] = _default_keys
+        self._shown: tuple[RecordingView, str] | None = None
 
     def show(self, view: RecordingView) -> None:
-        if view != self.view or not self.renderable_shown:
-            self.view = view
-            self.renderable_shown = True
+        hint = self.key_hint(view.state)
+        if (view, hint) != self._shown:  # redraw only on change (the app polls at 10 Hz)
+            self.view, self._shown = view, (view, hint)
             self.set_class(view.state is RecState.RECORDING, "recording")
-            self.update(recording_renderable(view, self.key_hint))
-
-    renderable_shown = False
+            self.update(recording_renderable(view, lambda _state: hint))
