@@ -15,6 +15,7 @@ import numpy as np
 from ftplan.config import Flight, build
 from ftplan.errors import ConfigError, SortieError
 from ftplan.maneuvers import Maneuver, commanded_g, duration_s
+from ftplan.telemetry.recorder import find_gaps
 
 # The recording starts when the director presses start, the pilot starts the pull a moment
 # later: the commanded profile is compared at the start offset (within this window) that fits
@@ -47,9 +48,8 @@ def tracking_error(m: Maneuver, flight: Flight, t: np.ndarray, nz: np.ndarray) -
 
 
 def count_gaps(t: np.ndarray, sample_rate_hz: float) -> int:
-    """Intervals longer than 1.5 sample periods (a missed 5 Hz frame or more)."""
-    dt = np.diff(np.asarray(t, dtype=float))
-    return int(np.sum(dt > 1.5 / sample_rate_hz))
+    """Intervals longer than 1.5 sample periods (the recorder's find_gaps rule)."""
+    return len(find_gaps(t, sample_rate_hz))
 
 
 @dataclass(frozen=True)

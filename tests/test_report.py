@@ -169,3 +169,16 @@ def test_folder_of_sorties_skips_unfitted_ones(tmp_path, settings):
     assert [m.name for m in rep.metrics] == ["a"]
     assert len(rep.skipped) == 1 and rep.skipped[0].startswith("b:")
     assert rep.summary["skipped"] == list(rep.skipped)
+
+
+def test_tracking_error_recovers_pilot_delay_and_offset(settings):
+    from ftplan.debrief import count_gaps, tracking_error
+    from ftplan.maneuvers import commanded_g
+
+    m = settings.baseline[1]
+    t = np.arange(0.0, 20.0, 0.2) + 100.0  # the recording's clock starts anywhere
+    flown = commanded_g(m, settings.flight, t - 100.0 - 1.4) + 0.05  # 1.4 s late, 0.05 g high
+    tr = tracking_error(m, settings.flight, t, flown)
+    assert tr.lag_s == pytest.approx(1.4, abs=1e-9)
+    assert tr.rms_g == pytest.approx(0.05, abs=1e-9) and tr.max_g == pytest.approx(0.05, abs=1e-9)
+    assert count_gaps(np.delete(t, [10, 11, 40]), settings.flight.sample_rate_hz) == 2
