@@ -602,7 +602,8 @@ def plan(sortie: Sortie, progress: Progress | None = None) -> Card:
     index = len(slots) + 1
     k = sum(1 for s in slots if s.kind == "planned") + 1
     last = _last_fuel_and_mach(sortie)
-    assert last is not None  # the baseline has been flown
+    if last is None:
+        raise SortieError(f"{sortie.path}: no recorded maneuver to plan from")
     fuel, mach = last
     weight = sortie.settings.aircraft.zero_fuel_weight_lb + fuel
     cands = candidates(sortie, state.models, weight)
