@@ -162,8 +162,10 @@ class CockpitApp(App[int]):
         assert self.sortie is not None and self.listener is not None
         factory = self.standin_factory or _standin_for
         sortie = self.sortie
+        # Send where the listener listens: loopback unless it is bound to one address.
+        target = "127.0.0.1" if self.host in ("", "0.0.0.0", "localhost") else self.host
         self.sim = StandInSource(
-            lambda: factory(sortie), "127.0.0.1", self.listener.port, self.speed, self._sim_event
+            lambda: factory(sortie), target, self.listener.port, self.speed, self._sim_event
         )
         self.sim.start()
         self.sim_note = "sim: starting"
