@@ -3,9 +3,9 @@ kind: baseline
 maneuver_id: M0.70_up0.5_dn0.5_pk2_mn-1
 source: sim
 frames: 78
-duration_s: 15.399999618530273
-started: '2026-12-12T13:32:31Z'
-ended: '2026-12-12T13:32:31Z'
+duration_s: 15.40000057220459
+started: '2026-12-12T14:01:44Z'
+ended: '2026-12-12T14:01:44Z'
 reason: complete
-path: /work/main/tests/samples/planned/maneuvers/02_baseline/telemetry.csv
+path: maneuvers/02_baseline/telemetry.csv
 problems: []

@@ -3,9 +3,9 @@ kind: baseline
 maneuver_id: M0.90_up0.5_dn0.5_pk2_mn-1
 source: sim
 frames: 76
-duration_s: 15.0
-started: '2026-12-12T13:32:31Z'
-ended: '2026-12-12T13:32:32Z'
+duration_s: 14.999999046325684
+started: '2026-12-12T14:01:44Z'
+ended: '2026-12-12T14:01:44Z'
 reason: complete
-path: /work/main/tests/samples/planned/maneuvers/03_baseline/telemetry.csv
+path: maneuvers/03_baseline/telemetry.csv
 problems: []

@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk2_mn-1
 source: sim
 frames: 77
 duration_s: 15.200000524520874
-started: '2026-12-12T13:32:30Z'
-ended: '2026-12-12T13:32:30Z'
+started: '2026-12-12T14:01:43Z'
+ended: '2026-12-12T14:01:43Z'
 reason: complete
-path: /work/main/tests/samples/recorded/maneuvers/01_baseline/telemetry.csv
+path: maneuvers/01_baseline/telemetry.csv
 problems: []
