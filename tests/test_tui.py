@@ -670,3 +670,30 @@ def test_why_table_matches_the_plans_rationale_file():
     text = plain(why_renderable(why), width=40)
     assert f"{why.chosen['n']}" in text and "visits" in text and "Q" in text
     assert f"{why.chosen['j_acq']:.3g}" in text and f"{why.runner_up['j_acq']:.3g}" in text
+
+
+def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):
+    """The terminal goes away mid-recording (no dialog): the recording is closed and kept."""
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            await pilot.press("r")
+            s = _Sender(app.listener.port)
+            for i in range(12):
+                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
+            s.close()
+            await _until(pilot, lambda: app.tap.frames == 12)
+            app.exit(0)
+            await pilot.pause()
+
+    asyncio.run(run())
+    sortie = Sortie.load(d)
+    slot = sortie.slot_for(1)
+    assert sortie.phase is Phase.UPDATE
+    assert len(slot.telemetry_path.read_text().splitlines()) == 1 + 12
+    from ftplan.sortie import read_mapping
+
+    assert read_mapping(slot.recording_path)["reason"] == "interrupted"
