@@ -570,6 +570,8 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) ->
         drops=drops,
         flown_t=flown_t,
         flown_nz=[float(x) for x in cols["nz_g"]],
+        nz_peak_g=q.nz_peak_g,
+        nz_min_g=q.nz_min_g,
         path=str(slot.telemetry_path),
     )
 

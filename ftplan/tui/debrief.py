@@ -40,6 +40,8 @@ class DebriefView:
     flown_nz: Sequence[float] = ()
     path: str = ""
     notes: tuple[str, ...] = ()
+    nz_peak_g: float | None = None  # flown extremes, against the card's g_peak / g_min
+    nz_min_g: float | None = None
 
 
 def _num(v: float | None, fmt: str, unit: str = "") -> str:
@@ -53,6 +55,10 @@ def debrief_table(view: DebriefView) -> RenderableType:
     t.add_row("frames", f"{view.frames}  ({view.duration_s:.1f} s)")
     t.add_row("Nz RMS error", _num(view.rms_error_g, ".3f", " g"))
     t.add_row("Nz max error", _num(view.max_error_g, ".3f", " g"))
+    if view.nz_peak_g is not None and view.nz_min_g is not None:
+        m = view.maneuver
+        t.add_row("peak / min", f"{view.nz_peak_g:+.2f} / {view.nz_min_g:+.2f} g")
+        t.add_row("  card", f"{m.g_peak:+.2f} / {m.g_min:+.2f} g")
     t.add_row("Mach dev max", _num(view.mach_deviation, ".3f"))
     t.add_row("fuel burned", _num(view.fuel_burned_lb, ",.1f", " lb"))
     t.add_row("gaps", "none" if not view.gaps else str(view.gaps))

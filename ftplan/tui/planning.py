@@ -109,7 +109,7 @@ class Advance:
         if s.phase is Phase.PLAN:
             self._step(2, StepState.RUNNING, f"policy {s.policy}")
             card = workflow.plan(s, progress=self.on_progress)
-            self._step(2, StepState.DONE, f"policy {s.policy}")
+            self._step(2, StepState.DONE, f"policy {s.policy}: {card.maneuver.id}")
         else:
             self._step(2, StepState.SKIPPED, "baseline cards are fixed")
         if s.phase is Phase.DONE:
