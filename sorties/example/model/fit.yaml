@@ -17,5 +17,5 @@ cm_methods:
 - moment
 - moment
 - moment
-fit_seconds: 7.227382929000214
-fitted: '2026-12-12T13:58:10Z'
+fit_seconds: 2.593150049000087
+fitted: '2026-12-12T14:05:33Z'

@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk2_mn-1
 source: sim
 frames: 78
 duration_s: 15.399999380111694
-started: '2026-12-12T13:58:01Z'
-ended: '2026-12-12T13:58:01Z'
+started: '2026-12-12T14:05:29Z'
+ended: '2026-12-12T14:05:30Z'
 reason: complete
 path: maneuvers/01_baseline/telemetry.csv
 problems: []

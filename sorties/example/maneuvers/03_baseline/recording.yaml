@@ -4,8 +4,8 @@ maneuver_id: M0.90_up0.5_dn0.5_pk2_mn-1
 source: sim
 frames: 78
 duration_s: 15.400001525878906
-started: '2026-12-12T13:58:02Z'
-ended: '2026-12-12T13:58:02Z'
+started: '2026-12-12T14:05:30Z'
+ended: '2026-12-12T14:05:30Z'
 reason: complete
 path: maneuvers/03_baseline/telemetry.csv
 problems: []

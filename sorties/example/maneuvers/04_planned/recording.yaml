@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
 source: sim
 frames: 97
 duration_s: 19.199996948242188
-started: '2026-12-12T13:58:10Z'
-ended: '2026-12-12T13:58:10Z'
+started: '2026-12-12T14:05:33Z'
+ended: '2026-12-12T14:05:33Z'
 reason: complete
 path: maneuvers/04_planned/telemetry.csv
 problems: []

@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
 source: sim
 frames: 98
 duration_s: 19.399993896484375
-started: '2026-12-12T13:58:12Z'
-ended: '2026-12-12T13:58:12Z'
+started: '2026-12-12T14:05:35Z'
+ended: '2026-12-12T14:05:35Z'
 reason: complete
 path: maneuvers/07_planned/telemetry.csv
 problems: []

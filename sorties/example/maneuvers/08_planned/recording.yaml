@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
 source: sim
 frames: 97
 duration_s: 19.20001220703125
-started: '2026-12-12T13:58:13Z'
-ended: '2026-12-12T13:58:13Z'
+started: '2026-12-12T14:05:36Z'
+ended: '2026-12-12T14:05:36Z'
 reason: complete
 path: maneuvers/08_planned/telemetry.csv
 problems: []

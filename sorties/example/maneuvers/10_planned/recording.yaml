@@ -4,8 +4,8 @@ maneuver_id: M0.50_up0.5_dn0.5_pk3_mn-1
 source: sim
 frames: 100
 duration_s: 19.79998779296875
-started: '2026-12-12T13:58:15Z'
-ended: '2026-12-12T13:58:15Z'
+started: '2026-12-12T14:05:37Z'
+ended: '2026-12-12T14:05:37Z'
 reason: complete
 path: maneuvers/10_planned/telemetry.csv
 problems: []
