@@ -697,3 +697,26 @@ def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):
     from ftplan.sortie import read_mapping
 
     assert read_mapping(slot.recording_path)["reason"] == "interrupted"
+
+
+def test_live_trace_is_aligned_on_the_pull_up(settings):
+    """A pilot who starts 2.0 s after the director pressed r: the live trace is shifted back
+    by that lag, so a perfectly flown card lands on the commanded curve."""
+    from ftplan.tui.profile import pull_up_offset
+
+    m = settings.baseline[1]
+    lag = 2.0
+    t = np.arange(0.0, duration_s(m, settings.flight) + lag, 0.2)
+    g = commanded_g(m, settings.flight, t - lag)
+    assert pull_up_offset(m, settings.flight, t[:5], g[:5]) is None  # still level: no guess
+    off = pull_up_offset(m, settings.flight, t, g)
+    assert off == pytest.approx(lag, abs=0.2 + 1e-9)  # one 5 Hz sample
+    t_cmd, g_cmd = load_factor_profile(m, settings.flight)
+    lines = [ln.plain for ln in render_profile(90, 24, t_cmd, g_cmd, [], t - off, g)]
+    row_to_g = _axis_map(lines)
+    marks = [(r, c) for r, ln in enumerate(lines[:-2]) for c, ch in enumerate(ln) if ch == "•"]
+    assert len(marks) > 40
+    plot_w, end = 90 - 6, float(t_cmd[-1])
+    for r, c in marks:  # each mark sits on the commanded value at its time (within a row)
+        want = float(commanded_g(m, settings.flight, (c - 6 + 0.5) / plot_w * end))
+        assert abs(row_to_g(r) - want) <= abs(row_to_g(1) - row_to_g(0)) * 1.5 + 0.15

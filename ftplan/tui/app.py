@@ -111,7 +111,7 @@ class CockpitApp(App[int]):
         yield LinkStrip(id="link")
         with Horizontal(id="body"):
             yield CardPanel(id="card")
-            yield ProfilePlot(id="profile")
+            yield ProfilePlot(live_align=True, id="profile")
         yield RecordingPanel(id="rec")
         yield Footer()
 

@@ -16,7 +16,8 @@ HELP_TEXT = """\
 The plot shows the commanded load factor G(t) against the card's peak and minimum (dashed) \
 and the aircraft's structural limits (heavy).
 2. Press [b]r[/b] when the pilot is stable on condition: RECORDING starts and the as-flown Nz \
-is drawn over the commanded profile (• marks).
+is drawn over the commanded profile (• marks), shifted so its pull-up lines up with the \
+command (the legend shows the shift).
 3. Press [b]s[/b] after the trailing steady segment: the recording is saved and the debrief \
 shows commanded vs flown, tracking error, Mach deviation, fuel burned and data quality.
 4. [b]a[/b] accepts it: the model is updated (after the third baseline the baseline fit runs), \

@@ -61,6 +61,7 @@ def render_profile(
     flown_t: Sequence[float] = (),
     flown_g: Sequence[float] = (),
     offscale_g: float = 1.0,
+    flown_label: str = "flown Nz",
 ) -> list[Text]:
     """Render the plot into `height` lines of `width` cells (pure; no widget state).
 
@@ -114,7 +115,7 @@ def render_profile(
 
     flown_cells: set[tuple[int, int]] = set()
     for t, g in zip(flown_t, flown_g, strict=False):
-        if math.isfinite(t) and math.isfinite(g):
+        if math.isfinite(t) and math.isfinite(g) and t >= 0.0:  # before the card: not drawn
             flown_cells.add((dot_y(g) // 4, dot_x(t) // 2))
 
     rule_rows: dict[int, LimitLine] = {}
@@ -181,7 +182,7 @@ def render_profile(
     legend.append(" " * gutter)
     items = [
         ("⣿ commanded", STYLE_COMMANDED),
-        (f"{FLOWN_MARK} flown Nz", STYLE_FLOWN),
+        (f"{FLOWN_MARK} {flown_label}", STYLE_FLOWN),
         (f"{STRUCTURAL_RULE} limit", STYLE_STRUCTURAL),
         (f"{CARD_RULE} card", STYLE_CARD),
     ]
@@ -193,15 +194,41 @@ def render_profile(
     return lines[:height] if height >= 3 else lines[: max(height, 0)]
 
 
+# Live alignment: the director starts recording, the pilot starts the pull a moment later. The
+# flown trace is shifted so its pull-up crosses this fraction of (g_peak - 1) when the command
+# does, within the same window the debrief searches (ftplan.debrief: -1 s .. 5 s).
+_ALIGN_FRACTION = 0.3
+_ALIGN_WINDOW_S = (-1.0, 5.0)
+
+
+def pull_up_offset(m: Maneuver, flight, flown_t: Sequence[float], flown_g: Sequence[float]):
+    """Seconds the flown pull-up lags the commanded one, or None before the pull is seen."""
+    threshold = 1.0 + _ALIGN_FRACTION * (m.g_peak - 1.0)
+    t_cmd = profile_segments(m, flight).t_pull + (threshold - 1.0) / m.gdot_up
+    for t, g in zip(flown_t, flown_g, strict=False):
+        if math.isfinite(g) and g >= threshold:
+            return min(max(t - t_cmd, _ALIGN_WINDOW_S[0]), _ALIGN_WINDOW_S[1])
+    return None
+
+
 class ProfilePlot(Widget):
-    """The card's commanded G(t) with limit overlays; `add_flown` draws the as-flown Nz live."""
+    """The card's commanded G(t) with limit overlays; `add_flown` draws the as-flown Nz live.
+
+    live_align: shift the flown trace by the pull-up lag (pull_up_offset) so tracking is read
+    at a glance while recording; off for data that is already aligned (the debrief).
+    """
 
     DEFAULT_CSS = """
     ProfilePlot { height: 1fr; min-height: 8; }
     """
 
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+    def __init__(
+        self, *, live_align: bool = False, id: str | None = None, classes: str | None = None
+    ) -> None:
         super().__init__(id=id, classes=classes)
+        self.live_align = live_align
+        self._maneuver: Maneuver | None = None
+        self._flight = None
         self._t_cmd = np.zeros(0)
         self._g_cmd = np.zeros(0)
         self._limits: list[LimitLine] = []
@@ -211,6 +238,7 @@ class ProfilePlot(Widget):
     def set_card(self, m: Maneuver, flight, g_limit_max: float, g_limit_min: float) -> None:
         """Show maneuver m (commanded profile from `flight` settings) against the limits."""
         # The profile's break points plus its 5 Hz samples: corners are exact, not sampled.
+        self._maneuver, self._flight = m, flight
         seg = profile_segments(m, flight)
         t5, _ = load_factor_profile(m, flight)
         knots = [seg.t_pull, seg.t_peak, seg.t_push, seg.t_min, seg.t_return, seg.t_level]
@@ -239,11 +267,21 @@ class ProfilePlot(Widget):
     def flown_count(self) -> int:
         return len(self._flown_t)
 
+    @property
+    def offset_s(self) -> float | None:
+        """The live alignment shift in use (None: not aligning, or no pull-up seen yet)."""
+        if not self.live_align or self._maneuver is None:
+            return None
+        return pull_up_offset(self._maneuver, self._flight, self._flown_t, self._flown_g)
+
     def render(self) -> Text:
         w, h = self.content_size.width, self.content_size.height
         if not len(self._t_cmd):
             return Text("no card", style=STYLE_AXIS)
+        offset = self.offset_s or 0.0
+        flown_t = [t - offset for t in self._flown_t] if offset else self._flown_t
+        label = f"flown Nz {-offset:+.1f}s" if offset else "flown Nz"
         lines = render_profile(
-            w, h, self._t_cmd, self._g_cmd, self._limits, self._flown_t, self._flown_g
+            w, h, self._t_cmd, self._g_cmd, self._limits, flown_t, self._flown_g, flown_label=label
         )
         return Text("\n").join(lines)
