@@ -189,3 +189,34 @@ def test_acquisition_recomputed_from_the_example_sortie():
 
     example = Sortie.load(Path(__file__).resolve().parent.parent / "sorties" / "example")
     _check_acquisition_from_folder(example, index=10)
+
+
+def test_xplane_sortie_has_no_truth_and_still_reports(tmp_path, settings):
+    """A sortie recorded from X-Plane: no truth on the grid, true RMSE None, report works."""
+    import math
+
+    from ftplan.report import build_report
+
+    sortie = Sortie.create(
+        tmp_path / "xp", "fixed", dataclasses.replace(settings, planner_maneuvers=1), seed=2
+    )
+    standin = wf.make_standin(sortie, seed=2)
+
+    def fly(source: str) -> None:
+        card = wf.next_card(sortie)
+        standin.transition(card.maneuver)
+        rec = wf.begin_recording(sortie, source=source)
+        standin.fly(card.maneuver, send=lambda f: rec.write({**f, "cm_true": math.nan}))
+        rec.close("complete")
+        wf.update(sortie)
+
+    for _ in range(3):
+        fly("xplane")
+    fit = wf.fit_baseline(sortie)
+    assert fit.true_rmse is None
+    assert "true_cm" not in read_npz(sortie.model_dir / "grid.npz")
+    wf.plan(sortie)
+    fly("xplane")
+    (m,) = build_report([sortie.path]).metrics
+    assert m.k == 1 and m.true_rmse == (None, None) and not m.has_truth
+    assert m.du_tot > 0 and m.fuel_lb > 0
