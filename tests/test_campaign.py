@@ -62,3 +62,20 @@ def test_short_campaign_end_to_end(tmp_path):
     # `report` over the same folder gives the same numbers
     r2 = CliRunner().invoke(app, ["report", str(out), "--json"], catch_exceptions=False)
     assert json.loads(r2.stdout)["policies"] == rep["policies"]
+
+
+def test_any_executor_and_resume(tmp_path):
+    """run_campaign takes any concurrent.futures executor; a finished OUT is kept on re-run."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    from ftplan.campaign import run_campaign
+
+    out = tmp_path / "c"
+    with cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as ex:
+        res = run_campaign(out, ["fixed"], 1, planner_maneuvers=1, seed=1, executor=ex)
+    assert res.failures == [] and [p.name for p in res.sortie_dirs] == ["fixed-00"]
+    csv = out / "fixed-00" / "maneuvers" / "04_planned" / "telemetry.csv"
+    before = csv.stat().st_mtime_ns
+    again = run_campaign(out, ["fixed"], 1, planner_maneuvers=1, seed=1, workers=1)
+    assert again.sortie_dirs == res.sortie_dirs and csv.stat().st_mtime_ns == before
