@@ -194,11 +194,11 @@ def render_profile(
     return lines[:height] if height >= 3 else lines[: max(height, 0)]
 
 
-# Live alignment: the director starts recording, the pilot starts the pull a moment later. The
+# Live alignment: the director starts recording, the pilot starts the pull some time later. The
 # flown trace is shifted so its pull-up crosses this fraction of (g_peak - 1) when the command
-# does, within the same window the debrief searches (ftplan.debrief: -1 s .. 5 s).
+# does. The crossing is unambiguous, so the window is wide (a director may press r early).
 _ALIGN_FRACTION = 0.3
-_ALIGN_WINDOW_S = (-1.0, 5.0)
+_ALIGN_WINDOW_S = (-1.0, 60.0)
 
 
 def pull_up_offset(m: Maneuver, flight, flown_t: Sequence[float], flown_g: Sequence[float]):
