@@ -1,7 +1,8 @@
 """Update-and-plan screen: update → (fit-baseline) → plan with a progress bar → next card.
 
-The steps run in a thread worker (the UI never waits on the planner); which steps run is read
-from the sortie's phase, so the screen also finishes a cycle a previous session left half done.
+The steps run in a daemon thread (the UI never waits on the planner) and report back with
+call_from_thread; which steps run is read from the sortie's phase, so the screen also finishes
+a cycle a previous session left half done (e.g. fit-baseline or plan still due).
 """
 
 from __future__ import annotations
