@@ -388,6 +388,8 @@ class CockpitApp(App[int]):
                 self._sim_expect = (sent, self.clock() + 1.0)
             elif self.sim is not None:
                 self.sim.resume()
+        elif kind == "infeasible":
+            self.notify(f"the stand-in cannot fly this card as written: {payload}", timeout=10)
         elif kind == "error":
             self.sim_note = str(payload)
             self.notify(str(payload), severity="error", timeout=10)

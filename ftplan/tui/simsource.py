@@ -23,7 +23,8 @@ class StandInSource:
     """Owns one StandIn in one thread; the UI talks to it with prepare() / fly() / stop().
 
     on_event(kind, payload) is called on this thread: kind "ready" (a TransitionResult),
-    "flown" ((FlightResult, datagrams sent so far)), or "error" (a one-line message). Use
+    "flown" ((FlightResult, datagrams sent so far)), "infeasible" (why the aircraft cannot fly
+    the card) or "error" (a one-line message). Use
     call_from_thread in it. After a card it sends nothing until resume(): the hold that follows
     a porpoise climbs back to the start altitude, which is not part of the card's recording.
     """
@@ -91,6 +92,9 @@ class StandInSource:
                         continue
                     assert m is not None
                     if kind == "prepare":
+                        ok, why = standin.feasible(m)
+                        if not ok:  # flown anyway, as a pilot would try, but said up front
+                            self._on_event("infeasible", why)
                         standin.realtime = None  # the transition is not recorded: no waiting
                         self._on_event("ready", standin.transition(m, send))
                     elif kind == "fly":
