@@ -55,7 +55,12 @@ def test_card_planned_80x24(snap_compare, tmp_path):
     assert snap_compare(app, terminal_size=(80, 24))
 
 
-def test_recording_with_live_nz(snap_compare, tmp_path):
+@pytest.mark.parametrize("no_color", [False, True], ids=["colour", "no-colour"])
+def test_recording_with_live_nz(snap_compare, tmp_path, monkeypatch, no_color):
+    """Recording, with the as-flown Nz over the command; also with NO_COLOR (monochrome), where
+    the state must still read in words and the traces apart by their glyphs."""
+    if no_color:
+        monkeypatch.setenv("NO_COLOR", "1")
     clock = FrozenClock()
     app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=clock)
     tel = read_telemetry(SAMPLES / "recorded" / "maneuvers" / "01_baseline" / "telemetry.csv")
