@@ -31,6 +31,12 @@ class FrozenClock:
         return self.t
 
 
+@pytest.fixture(autouse=True)
+def _colour(monkeypatch):
+    """Snapshots are taken in colour unless a test asks otherwise, whatever the CI shell sets."""
+    monkeypatch.delenv("NO_COLOR", raising=False)
+
+
 def _copy(name: str, tmp_path: Path) -> Path:
     src = SAMPLES / name
     if not src.exists():
