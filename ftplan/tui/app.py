@@ -455,6 +455,8 @@ class CockpitApp(App[int]):
         note = self.sim_note
         if link.state == "waiting" and self.source == "xplane":
             note = "no data yet: check X-Plane's Data Output IP/port"
+        elif link.state in ("stale", "lost") and link.socket_errors:
+            note = f"{link.last_error} ({link.socket_errors} socket errors)"
         state = "lost" if link.state == "stopped" else link.state
         return LinkView(
             state, endpoint, link.packets_per_s, dict(link.drops), link.last_frame, note
