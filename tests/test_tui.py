@@ -720,3 +720,27 @@ def test_live_trace_is_aligned_on_the_pull_up(settings):
     for r, c in marks:  # each mark sits on the commanded value at its time (within a row)
         want = float(commanded_g(m, settings.flight, (c - 6 + 0.5) / plot_w * end))
         assert abs(row_to_g(r) - want) <= abs(row_to_g(1) - row_to_g(0)) * 1.5 + 0.15
+
+
+def test_link_strip_goes_receiving_then_stale_when_the_sender_stops(tmp_path, settings):
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            assert app.link_view().state == "waiting"
+            s = _Sender(app.listener.port)
+            for i in range(5):
+                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
+            s.close()
+            await _until(pilot, lambda: app.link_view().state == "receiving", timeout=5)
+            await pilot.pause(0.2)
+            strip = plain(link_renderable(app.query_one("#link").view))
+            assert "RECEIVING" in strip and "M 0.500" in strip  # the last frame's values
+            await _until(pilot, lambda: app.link_view().state == "stale", timeout=5)
+            await pilot.pause(0.2)
+            assert "STALE" in plain(link_renderable(app.query_one("#link").view))
+            assert not app.tap.active and app.tap.frames == 0  # nothing recorded unasked
+
+    asyncio.run(run())
