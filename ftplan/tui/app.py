@@ -334,16 +334,16 @@ class CockpitApp(App[int]):
         if not yes:
             self.push_screen(self._debrief_screen(), self._debrief_done)
             return
-        assert self.sortie is not None
+        assert self.sortie is not None and self.card is not None
         from ftplan import workflow
 
         try:
-            assert self.card is not None
             workflow.discard_recording(self.sortie, self.sortie.slot_for(self.card.index))
         except FtplanError as e:
             self.notify(str(e), severity="error", timeout=10)
-        self.notify("recording moved aside; fly the card again", timeout=5)
-        self.load_card()
+        else:
+            self.notify("recording moved aside; fly the card again", timeout=5)
+        self.load_card()  # either the card again, or (if nothing moved) its debrief
 
     def _discard_pending(self) -> None:
         """--force: the recorded-but-not-updated maneuver is moved aside to fly it again."""
