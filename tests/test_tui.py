@@ -744,3 +744,35 @@ def test_link_strip_goes_receiving_then_stale_when_the_sender_stops(tmp_path, se
             assert not app.tap.active and app.tap.frames == 0  # nothing recorded unasked
 
     asyncio.run(run())
+
+
+def test_discard_asks_then_moves_the_recording_aside(tmp_path, settings):
+    d = _new_sortie(tmp_path, settings)
+
+    async def run() -> None:
+        app = CockpitApp(d, host="127.0.0.1", port=0)
+        async with app.run_test(size=(80, 24)) as pilot:
+            await pilot.pause()
+            await pilot.press("r")
+            s = _Sender(app.listener.port)
+            for i in range(10):
+                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
+            s.close()
+            await _until(pilot, lambda: app.tap.frames == 10)
+            await pilot.press("s")
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            await pilot.press("d")
+            await _until(pilot, lambda: isinstance(app.screen, ConfirmScreen))
+            await pilot.press("n")  # second thoughts: back to the debrief, nothing moved
+            await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
+            assert Sortie.load(d).phase is Phase.UPDATE
+            await pilot.press("d")
+            await _until(pilot, lambda: isinstance(app.screen, ConfirmScreen))
+            await pilot.press("y")
+            await _until(pilot, lambda: app.screen is app.screen_stack[0])
+            assert "BASELINE 1/3" in _card_text(app) and app.rec_state is RecState.IDLE
+
+    asyncio.run(run())
+    assert Sortie.load(d).phase is Phase.FLY
+    kept = list((d / "maneuvers" / "01_baseline" / "discarded").glob("telemetry-*.csv"))
+    assert len(kept) == 1 and len(kept[0].read_text().splitlines()) == 1 + 10
