@@ -19,19 +19,12 @@ import functools
 import jsbsim
 import numpy as np
 
+from ftplan.belief import STATE_NAMES
 from ftplan.config import Settings
 from ftplan.sim.f16 import initial_conditions, new_exec
 
-STATE_COLUMNS = (
-    "mach",
-    "rho_slugft3",
-    "qbar_psf",
-    "p_rads",
-    "q_rads",
-    "r_rads",
-    "alpha_rad",
-    "de_rad",
-)
+# The GP state order has one definition; truth evaluates states in that order.
+STATE_COLUMNS = STATE_NAMES
 
 
 def leading_edge_flap_rad(alpha_rad: float, mach: float) -> float:
