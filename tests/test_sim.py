@@ -262,6 +262,12 @@ def test_serve_flies_cards_and_stops(settings: Settings):
             hold_after_s=None,
             stop=stop,
         )
+        # Flat out, the sender finishes long before the listener has read the socket: drain
+        # what is still queued before the listener closes (else this test races).
+        deadline, seen = time.monotonic() + 3.0, -1
+        while time.monotonic() < deadline and len(frames) != seen:
+            seen = len(frames)
+            time.sleep(0.2)
     assert n == 1
     assert any("porpoise" in e for e in events)
     assert "stopped" in events[-1]
