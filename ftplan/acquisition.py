@@ -16,7 +16,6 @@ rate -> same steady and pull-up samples), so U is much smaller than the sum of t
 
 from __future__ import annotations
 
-import contextlib
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,6 +23,7 @@ import scipy.linalg as sla
 
 from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.errors import ConfigError, NumericalError
+from ftplan.threads import one_blas_thread
 
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels
@@ -31,10 +31,6 @@ if TYPE_CHECKING:
     from ftplan.belief.kernel import Matern52ARD
     from ftplan.config import Settings
 
-try:  # optional (installed with scikit-learn): pins BLAS to one thread for the small solves
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover - only changes speed, never results
-    threadpool_limits = None
 
 # States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
 _MERGE_RESOLUTION = 1e-10
@@ -187,15 +183,6 @@ def _candidate_reduction(
     lc = _cholesky(s, jitter)
     t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
     return np.einsum("ij,ij->j", t, t)
-
-
-def one_blas_thread() -> contextlib.AbstractContextManager:
-    """One BLAS thread: the many small (~60 x 60) solves and the skinny (d = 8) kernel gemms run
-    several times faster, and far steadier on a busy machine, without per-call thread wake-ups;
-    at n = 3,000 the one large triangular solve loses little (measured on 2 cores)."""
-    if threadpool_limits is None:
-        return contextlib.nullcontext()
-    return threadpool_limits(1, user_api="blas")
 
 
 def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

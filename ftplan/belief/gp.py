@@ -25,6 +25,7 @@ from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
 from ftplan.errors import FtplanError, NumericalError
+from ftplan.threads import one_blas_thread
 
 if TYPE_CHECKING:
     from ftplan.config import Settings
@@ -146,13 +147,14 @@ class GPBelief:
                 return 1e25  # a region Nelder-Mead should leave
             return -_log_marginal_likelihood(chol, resid)
 
-        res = minimize(
-            nll,
-            np.array(theta0),
-            method="Nelder-Mead",
-            bounds=bounds,
-            options={"maxiter": gp.max_iterations, "xatol": 1e-4, "fatol": 1e-6},
-        )
+        with one_blas_thread():  # ~250 x 250 Cholesky per step: threads only add overhead
+            res = minimize(
+                nll,
+                np.array(theta0),
+                method="Nelder-Mead",
+                bounds=bounds,
+                options={"maxiter": gp.max_iterations, "xatol": 1e-4, "fatol": 1e-6},
+            )
         theta = res.x if np.isfinite(res.fun) and res.fun < nll(np.array(theta0)) else theta0
         theta = np.asarray(theta, float)
         ls = np.exp(theta[:d])

@@ -24,12 +24,13 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.acquisition import evaluation_grid, grid_weights, one_blas_thread, wivr
+from ftplan.acquisition import evaluation_grid, grid_weights, wivr
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
 from ftplan.config import Settings, load_settings
 from ftplan.maneuvers import Candidate, action_space, synthesize
 from ftplan.planners import PlanningState, make_planner
+from ftplan.threads import one_blas_thread
 
 # Plausible F-16-like models at 15,000 ft (what a baseline fit returns, to within a few %).
 BENCH_MODELS = AeroModels(
