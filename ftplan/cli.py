@@ -212,14 +212,8 @@ def fly(
     src = source or sortie.source
     if src not in ("xplane", "sim"):
         raise SortieError(f"--source: {src!r} is not one of xplane, sim")
-    if sortie.phase is Phase.UPDATE and not force:
-        raise SortieError(
-            f"{sortie.path}: card {len(sortie.slots()):02d} is already recorded; run "
-            f"`ftplan update {sortie.path}`, or `ftplan fly {sortie.path} --force` to move the "
-            "recording aside and fly it again"
-        )
-    if sortie.phase is not Phase.UPDATE:
-        sortie.require_phase("fly", Phase.FLY)
+    # The cockpit handles every phase itself (reopens on an unaccepted debrief, runs a due
+    # fit-baseline or plan), so it opens before the headless phase checks.
     if not no_tui:
         from ftplan.tui.app import run_cockpit
 
@@ -230,8 +224,17 @@ def fly(
             port=port,
             allow_from=allow_from,
             speed=realtime or 1.0,
+            force=force,
         )
         raise typer.Exit(code)
+    if sortie.phase is Phase.UPDATE and not force:
+        raise SortieError(
+            f"{sortie.path}: card {len(sortie.slots()):02d} is already recorded; run "
+            f"`ftplan update {sortie.path}`, or `ftplan fly {sortie.path} --force` to move the "
+            "recording aside and fly it again"
+        )
+    if sortie.phase is not Phase.UPDATE:
+        sortie.require_phase("fly", Phase.FLY)
     # with --json the readout goes to stderr and stdout carries only the JSON
     with contextlib.redirect_stdout(sys.stderr) if json_out else contextlib.nullcontext():
         if src == "sim":

@@ -19,7 +19,8 @@ from ftplan.telemetry.recorder import find_gaps
 
 # The recording starts when the director presses start, the pilot starts the pull a moment
 # later: the commanded profile is compared at the start offset (within this window) that fits
-# the flown Nz best, and that offset is reported as align_lag_s.
+# the flown Nz best, and that offset is reported as align_lag_s. A long recording (X-Plane: the
+# director may start recording well before the pull) widens the window to the whole recording.
 _LAG_WINDOW_S = (-1.0, 5.0)
 _LAG_STEP_S = 0.05
 
@@ -38,7 +39,8 @@ def tracking_error(m: Maneuver, flight: Flight, t: np.ndarray, nz: np.ndarray) -
     ok = np.isfinite(nz)
     if ok.sum() < 2:
         return Tracking(math.nan, math.nan, math.nan)
-    lags = np.arange(_LAG_WINDOW_S[0], _LAG_WINDOW_S[1] + 1e-9, _LAG_STEP_S)
+    latest = max(_LAG_WINDOW_S[1], float(t[ok][-1]) - duration_s(m, flight) + 1.0)
+    lags = np.arange(_LAG_WINDOW_S[0], latest + 1e-9, _LAG_STEP_S)
     # (L, N) commanded matrix: every candidate lag at once
     cmd = commanded_g(m, flight, t[None, ok] - lags[:, None])
     err = nz[None, ok] - cmd

@@ -182,3 +182,14 @@ def test_tracking_error_recovers_pilot_delay_and_offset(settings):
     assert tr.lag_s == pytest.approx(1.4, abs=1e-9)
     assert tr.rms_g == pytest.approx(0.05, abs=1e-9) and tr.max_g == pytest.approx(0.05, abs=1e-9)
     assert count_gaps(np.delete(t, [10, 11, 40]), settings.flight.sample_rate_hz) == 2
+
+
+def test_tracking_error_finds_a_late_pull_in_a_long_recording(settings):
+    from ftplan.debrief import tracking_error
+    from ftplan.maneuvers import commanded_g
+
+    m = settings.baseline[0]
+    t = np.arange(0.0, 40.0, 0.2)  # recording started 12 s before the pilot's card began
+    flown = commanded_g(m, settings.flight, t - 12.0)
+    tr = tracking_error(m, settings.flight, t, flown)
+    assert tr.lag_s == pytest.approx(12.0, abs=1e-9) and tr.rms_g == pytest.approx(0.0, abs=1e-9)
