@@ -217,20 +217,29 @@ def encode_data(records: Mapping[int, Sequence[float]], tag: bytes = b"*") -> by
     return b"".join(out)
 
 
-def decode_data(packet: bytes, max_bytes: int = 9221) -> dict[int, tuple[float, ...]]:
-    """{index: 8 values} from a DATA packet, or PacketError(reason)."""
+def _body_bytes(
+    packet: bytes, header: bytes, item: struct.Struct, kind: str, max_bytes: int
+) -> int:
+    """Length of the item area after the 5-byte header, or PacketError(reason) when the
+    datagram is oversized, truncated, of another type, empty or not whole items."""
     n = len(packet)
     if n > max_bytes:
         raise PacketError("oversized", f"{n} bytes > {max_bytes}")
     if n < HEADER_BYTES:
         raise PacketError("truncated", f"{n} bytes")
-    if packet[:4] != DATA_HEADER:
+    if packet[:4] != header:
         raise PacketError("bad_header", repr(bytes(packet[:4])))
     body = n - HEADER_BYTES
     if body == 0:
-        raise PacketError("truncated", "no records")
-    if body % RECORD.size:
-        raise PacketError("bad_length", f"record area {body} bytes, not a multiple of 36")
+        raise PacketError("truncated", f"no {kind}s")
+    if body % item.size:
+        raise PacketError("bad_length", f"{kind} area {body} bytes, not a multiple of {item.size}")
+    return body
+
+
+def decode_data(packet: bytes, max_bytes: int = 9221) -> dict[int, tuple[float, ...]]:
+    """{index: 8 values} from a DATA packet, or PacketError(reason)."""
+    body = _body_bytes(packet, DATA_HEADER, RECORD, "record", max_bytes)
     flat = _records_struct(body // RECORD.size).unpack_from(packet, HEADER_BYTES)
     records: dict[int, tuple[float, ...]] = {}
     for k in range(0, len(flat), 9):
@@ -332,18 +341,7 @@ def encode_rref_response(values: Mapping[int, float] | Iterable[tuple[int, float
 
 def decode_rref(packet: bytes, max_bytes: int = 9221) -> dict[int, float]:
     """{client index: value} from an RREF response, or PacketError(reason)."""
-    n = len(packet)
-    if n > max_bytes:
-        raise PacketError("oversized", f"{n} bytes > {max_bytes}")
-    if n < HEADER_BYTES:
-        raise PacketError("truncated", f"{n} bytes")
-    if packet[:4] != RREF_HEADER:
-        raise PacketError("bad_header", repr(bytes(packet[:4])))
-    body = n - HEADER_BYTES
-    if body == 0:
-        raise PacketError("truncated", "no values")
-    if body % RREF_VALUE.size:
-        raise PacketError("bad_length", f"value area {body} bytes, not a multiple of 8")
+    _body_bytes(packet, RREF_HEADER, RREF_VALUE, "value", max_bytes)
     out: dict[int, float] = {}
     for index, value in RREF_VALUE.iter_unpack(memoryview(packet)[HEADER_BYTES:]):
         if not math.isfinite(value):
