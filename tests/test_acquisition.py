@@ -15,21 +15,11 @@ from ftplan.acquisition import (
     variance_reductions,
     wivr,
 )
-from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.belief.gp import GPBelief
 from ftplan.errors import ConfigError, NumericalError
-from ftplan.maneuvers import action_space, synthesize
 
-MODELS = AeroModels(
-    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
-)
 LENGTH_SCALES = np.array([0.3, 0.5, 0.4, 1.0, 0.3, 1.0, 0.25, 0.5])
-
-
-@pytest.fixture(scope="module")
-def candidates(settings):
-    return [synthesize(m, MODELS, settings) for m in action_space(settings.action_space)]
 
 
 @pytest.fixture(scope="module")
@@ -57,8 +47,8 @@ def _brute_force(belief: GPBelief, z: np.ndarray, grid: np.ndarray) -> np.ndarra
     return before - after
 
 
-def test_grid_is_6x13x5_with_atmosphere_and_trim(settings) -> None:
-    g = evaluation_grid(settings, MODELS)
+def test_grid_is_6x13x5_with_atmosphere_and_trim(settings, models) -> None:
+    g = evaluation_grid(settings, models)
     assert g.shape == (390, 8)
     cube = g.reshape(6, 13, 5, 8)
     np.testing.assert_allclose(cube[:, 0, 0, 0], [0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
@@ -84,8 +74,8 @@ def test_weights_uniform_or_validated_list(settings) -> None:
             grid_weights(dataclasses.replace(settings, evaluation_grid=eg))
 
 
-def test_variance_reductions_equal_brute_force(settings, candidates, belief) -> None:
-    grid = evaluation_grid(settings, MODELS)
+def test_variance_reductions_equal_brute_force(settings, models, candidates, belief) -> None:
+    grid = evaluation_grid(settings, models)
     picks = [0, 3, 57, 100, 135]  # 3 overlaps the training porpoise it came from
     dvar = variance_reductions(belief, [c.states for c in candidates], grid)
     assert dvar.shape == (136, 390)
@@ -96,20 +86,20 @@ def test_variance_reductions_equal_brute_force(settings, candidates, belief) -> 
     assert dvar[picks].max() > 1e-3  # the comparison is not between zeros
 
 
-def test_per_candidate_path_equals_brute_force(settings, belief) -> None:
+def test_per_candidate_path_equals_brute_force(settings, models, belief) -> None:
     # Distinct random states in every candidate: takes the per-candidate (not shared-Gram) path.
     rng = np.random.default_rng(5)
     lo, hi = belief.scaling.lower, belief.scaling.upper
     trajs = [lo + (hi - lo) * rng.random((6, 8)) for _ in range(25)]
     trajs[0] = np.vstack([trajs[0], trajs[0][:2]])  # repeated states merge exactly
-    grid = evaluation_grid(settings, MODELS)
+    grid = evaluation_grid(settings, models)
     dvar = variance_reductions(belief, trajs, grid)
     for a in (0, 1, 24):
         np.testing.assert_allclose(dvar[a], _brute_force(belief, trajs[a], grid), rtol=0, atol=1e-8)
 
 
-def test_j_acq_is_the_drop_in_weighted_uncertainty(settings, candidates, belief) -> None:
-    grid = evaluation_grid(settings, MODELS)
+def test_j_acq_is_the_drop_in_weighted_uncertainty(settings, models, candidates, belief) -> None:
+    grid = evaluation_grid(settings, models)
     w = grid_weights(settings)
     dvar, var = wivr(belief, [c.states for c in candidates[:20]], grid)
     assert np.all(dvar >= 0) and np.all(dvar <= var)
@@ -128,8 +118,8 @@ def test_j_acq_is_the_drop_in_weighted_uncertainty(settings, candidates, belief)
     assert j_acq(dvar, w)[a] == pytest.approx(drop, rel=1e-9)
 
 
-def test_non_finite_candidate_states_are_named(settings, belief) -> None:
-    grid = evaluation_grid(settings, MODELS)
+def test_non_finite_candidate_states_are_named(settings, models, belief) -> None:
+    grid = evaluation_grid(settings, models)
     good = belief.x[:5]
     bad = belief.x[:5].copy()
     bad[2, 6] = np.nan

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.belief import STATE_NAMES
 from ftplan.maneuvers import (
     Maneuver,
@@ -13,10 +12,6 @@ from ftplan.maneuvers import (
     load_factor_profile,
     synthesize,
     transition_fuel_lb,
-)
-
-MODELS = AeroModels(
-    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
 )
 
 # Table I of the paper: M, gdot_up, gdot_down, g_peak, g_min.
@@ -56,10 +51,10 @@ def test_state_names_order() -> None:
 
 
 @pytest.mark.parametrize("mach", [0.5, 0.8, 1.0])
-def test_synthesized_states_follow_sec_iv_d(settings, mach: float) -> None:
+def test_synthesized_states_follow_sec_iv_d(settings, models, mach: float) -> None:
     m = Maneuver(mach=mach, gdot_up=1.5, gdot_down=-0.5, g_peak=3.0, g_min=-1.0)
     weight = 21000.0
-    c = synthesize(m, MODELS, settings, weight_lb=weight)
+    c = synthesize(m, models, settings, weight_lb=weight)
     t, g = load_factor_profile(m, settings.flight)
     s = c.states
     assert s.shape == (t.size, 8)
@@ -75,7 +70,7 @@ def test_synthesized_states_follow_sec_iv_d(settings, mach: float) -> None:
     assert 1.9 * 32.174049 / (mach * a) < s[:, 4].max() <= 2 * 32.174049 / (mach * a)
     # alpha reproduces the force-balance lift coefficient through the fitted lift model.
     np.testing.assert_allclose(
-        MODELS.lift.cl(s[:, 6], mach), g * weight / (qbar * 300.0), rtol=1e-5
+        models.lift.cl(s[:, 6], mach), g * weight / (qbar * 300.0), rtol=1e-5
     )
     np.testing.assert_allclose(s[:, 7], -0.02 - 10.0 / qbar, rtol=1e-5)
     assert c.duration_s == pytest.approx(t[-1], abs=0.2)
@@ -84,21 +79,21 @@ def test_synthesized_states_follow_sec_iv_d(settings, mach: float) -> None:
     assert c.base_fuel_lb == pytest.approx(flow * c.duration_s)
 
 
-def test_default_weight_is_zero_fuel_plus_initial_fuel(settings) -> None:
+def test_default_weight_is_zero_fuel_plus_initial_fuel(settings, models) -> None:
     m = settings.baseline[0]
     w = settings.aircraft.zero_fuel_weight_lb + settings.flight.initial_fuel_lb
     np.testing.assert_array_equal(
-        synthesize(m, MODELS, settings).states, synthesize(m, MODELS, settings, w).states
+        synthesize(m, models, settings).states, synthesize(m, models, settings, w).states
     )
-    heavier = synthesize(m, MODELS, settings, w + 2000.0).states
-    assert heavier[:, 6].max() > synthesize(m, MODELS, settings).states[:, 6].max()
+    heavier = synthesize(m, models, settings, w + 2000.0).states
+    assert heavier[:, 6].max() > synthesize(m, models, settings).states[:, 6].max()
 
 
-def test_transition_fuel_uses_k_per_knot_and_target_mach_flow(settings) -> None:
+def test_transition_fuel_uses_k_per_knot_and_target_mach_flow(settings, models) -> None:
     _, a = _isa(15000.0)
     kt = 0.3 * a * 3600.0 / 6076.115485564304  # 0.3 Mach in knots at 15,000 ft
-    flow_09 = float(MODELS.fuel.flow_pps(0.9, 15000.0))
-    flow_06 = float(MODELS.fuel.flow_pps(0.6, 15000.0))
-    assert transition_fuel_lb(0.6, 0.9, MODELS, settings) == pytest.approx(kt * 0.66 * flow_09)
-    assert transition_fuel_lb(0.9, 0.6, MODELS, settings) == pytest.approx(kt * 0.49 * flow_06)
-    assert transition_fuel_lb(0.7, 0.7, MODELS, settings) == 0.0
+    flow_09 = float(models.fuel.flow_pps(0.9, 15000.0))
+    flow_06 = float(models.fuel.flow_pps(0.6, 15000.0))
+    assert transition_fuel_lb(0.6, 0.9, models, settings) == pytest.approx(kt * 0.66 * flow_09)
+    assert transition_fuel_lb(0.9, 0.6, models, settings) == pytest.approx(kt * 0.49 * flow_06)
+    assert transition_fuel_lb(0.7, 0.7, models, settings) == 0.0

@@ -10,16 +10,11 @@ import numpy as np
 import pytest
 
 from ftplan.acquisition import evaluation_grid, grid_weights
-from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.belief.gp import GPBelief
 from ftplan.errors import FtplanError
-from ftplan.maneuvers import Maneuver, action_space, synthesize, transition_fuel_lb
+from ftplan.maneuvers import Maneuver, synthesize, transition_fuel_lb
 from ftplan.planners import PlanningState, SearchProblem, make_planner
 from ftplan.planners.fixed import CardExhaustedError
-
-MODELS = AeroModels(
-    LiftModel(cl0=0.05, a0=3.3, b0=3.3), FuelModel((0.2, 1.0, -0.1)), TrimModel(-0.02, -10.0)
-)
 
 
 def _with(settings, **blocks):
@@ -31,17 +26,12 @@ def _with(settings, **blocks):
 
 
 @pytest.fixture(scope="module")
-def candidates(settings):
-    return [synthesize(m, MODELS, settings) for m in action_space(settings.action_space)]
-
-
-@pytest.fixture(scope="module")
-def world(settings, candidates):
+def world(settings, models, candidates):
     rng = np.random.default_rng(3)
-    x = np.vstack([synthesize(m, MODELS, settings).states for m in settings.baseline])
+    x = np.vstack([synthesize(m, models, settings).states for m in settings.baseline])
     x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
     belief = GPBelief.from_settings(x, rng.normal(0, 0.02, len(x)), settings, np.full(8, 0.3), 1e-3)
-    return belief, evaluation_grid(settings, MODELS), grid_weights(settings)
+    return belief, evaluation_grid(settings, models), grid_weights(settings)
 
 
 def _hand_built(settings) -> SearchProblem:
@@ -128,12 +118,12 @@ def test_mcts_is_seeded_deterministic_and_reports_progress(settings, candidates,
     json.dumps(a.to_dict())  # JSON-able
 
 
-def test_reward_terms_use_fuel_and_transition(settings, candidates, world) -> None:
+def test_reward_terms_use_fuel_and_transition(settings, models, candidates, world) -> None:
     belief, grid, w = world
     problem = SearchProblem.from_belief(belief, grid, w, candidates, settings)
     terms = problem.reward_terms(problem.var_root, 2000.0, 0.6)
     i = next(k for k, c in enumerate(candidates) if c.maneuver.mach == 0.9)
-    f = candidates[i].base_fuel_lb + transition_fuel_lb(0.6, 0.9, MODELS, settings)
+    f = candidates[i].base_fuel_lb + transition_fuel_lb(0.6, 0.9, models, settings)
     assert terms["fuel_lb"][i] == pytest.approx(f)
     assert terms["j_fuel"][i] == pytest.approx(f / 2000.0)
     assert terms["j_trans"][i] == pytest.approx(0.3 / 1.4)
@@ -151,7 +141,7 @@ def test_greedy_reward_objective_prefers_staying_when_moving_is_expensive(
     assert r.maneuver.mach == 0.9 and r.rationale["objective"] == "reward"
 
 
-def test_fixed_card_in_order_even_when_pruned(settings, candidates, world) -> None:
+def test_fixed_card_in_order_even_when_pruned(settings, models, candidates, world) -> None:
     belief, grid, w = world
     planner = make_planner("fixed", settings)
     problem = SearchProblem.from_belief(belief, grid, w, candidates, settings)
@@ -164,7 +154,7 @@ def test_fixed_card_in_order_even_when_pruned(settings, candidates, world) -> No
     assert last.index is None and len(last.rationale["candidates"]) == 136  # a7 is pruned
     first = planner.choose(problem, PlanningState(0.7, 4000.0, 0), candidates)
     assert candidates[first.index].maneuver == settings.fixed_card[0]
-    extra = [*candidates, synthesize(settings.fixed_card[6], MODELS, settings)]
+    extra = [*candidates, synthesize(settings.fixed_card[6], models, settings)]
     r = planner.plan(belief, grid, w, PlanningState(0.7, 4000.0, 6), extra)
     assert r.index == 136 and r.rationale["candidates"][136]["j_acq"] > 0
     with pytest.raises(CardExhaustedError, match="7 maneuvers"):
