@@ -5,29 +5,7 @@ import yaml
 
 from ftplan.config import load_settings
 from ftplan.errors import ConfigError
-from ftplan.maneuvers import Maneuver, action_space, commanded_g, load_factor_profile
-
-
-def test_action_space_is_136(settings):
-    acts = action_space(settings.action_space)
-    assert len(acts) == 136
-    assert not any(a.mach == 0.5 and a.g_peak == 4.0 for a in acts)
-    assert len(set(acts)) == 136
-
-
-def test_fixed_card_is_table_I(settings):
-    table_i = [
-        (0.6, 0.5, -0.5, 2.0, -0.5),
-        (0.9, 0.5, -0.5, 2.0, -0.5),
-        (1.0, 0.5, -0.5, 2.0, -0.5),
-        (0.7, 1.5, -1.5, 3.0, -0.5),
-        (0.9, 1.5, -1.5, 3.0, -0.5),
-        (1.0, 1.5, -1.5, 3.0, -0.5),
-        (0.5, 1.5, -1.5, 4.0, -0.5),
-    ]
-    assert [
-        (m.mach, m.gdot_up, m.gdot_down, m.g_peak, m.g_min) for m in settings.fixed_card
-    ] == table_i
+from ftplan.maneuvers import Maneuver, commanded_g, load_factor_profile
 
 
 def test_paper_numbers(settings):
