@@ -306,9 +306,11 @@ def _build(tp: Any, value: Any, where: str, file: str) -> Any:
 def read_yaml(path: Path) -> Any:
     """Read a YAML file, turning I/O and syntax problems into one-line ConfigErrors."""
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as e:
         raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not a text file (not UTF-8 at byte {e.start})") from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as e:

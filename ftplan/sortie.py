@@ -257,6 +257,24 @@ def move_aside(path: Path) -> Path:
     return dest
 
 
+def _drop_torn_tail(f: Any) -> None:
+    """Cut a half-written last line (no newline: the writer was killed) off an append-mode log.
+
+    Only the incomplete fragment goes, which Sortie.events() already ignores; every complete
+    line stays, so the next record starts on a line of its own.
+    """
+    end = f.seek(0, os.SEEK_END)
+    if end == 0:
+        return
+    f.seek(end - 1)
+    if f.read(1) == b"\n":
+        return
+    f.seek(0)
+    keep = f.read().rfind(b"\n") + 1
+    f.truncate(keep)
+    f.seek(keep)
+
+
 def now_iso() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds").replace("+00:00", "Z")
 
@@ -494,8 +512,9 @@ class Sortie:
         """Append one event (fsync'd) to events.jsonl; the log is never rewritten."""
         rec = {"time": now_iso(), "event": event, **_plain(fields)}
         line = json.dumps(rec, separators=(",", ":")) + "\n"
-        with open(self.path / "events.jsonl", "a", encoding="utf-8") as f:
-            f.write(line)
+        with open(self.path / "events.jsonl", "a+b") as f:
+            _drop_torn_tail(f)
+            f.write(line.encode("utf-8"))
             f.flush()
             os.fsync(f.fileno())
 
@@ -503,14 +522,24 @@ class Sortie:
         p = self.path / "events.jsonl"
         if not p.exists():
             raise SortieError(f"{p}: missing (the sortie folder is incomplete)")
+        try:
+            raw = p.read_bytes()
+        except OSError as e:
+            raise SortieError(f"{p}: cannot read: {e.strerror}") from None
+        lines = raw.split(b"\n")
+        torn = lines.pop()  # b"" unless the last write was cut short (no newline yet)
         out = []
-        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1):
+        for n, line in enumerate(lines + [torn], start=1):
             if not line.strip():
                 continue
             try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:
-                raise SortieError(f"{p}: line {n} is not valid JSON") from None
+                rec = json.loads(line.decode("utf-8"))
+            except (UnicodeDecodeError, json.JSONDecodeError):
+                if line is torn:  # a killed process's half-written last line: not an event
+                    continue
+                raise SortieError(
+                    f"{p}: line {n} is not valid JSON (hand-edited? fix or delete that line)"
+                ) from None
             if not isinstance(rec, dict) or "event" not in rec:
                 raise SortieError(f"{p}: line {n} is not an event record")
             out.append(rec)

@@ -94,6 +94,9 @@ def test_recorded_card_cannot_change(tmp_path, settings):
         ("sortie.yaml", None, "policy: 'bogus' is not one of"),
         ("config.yaml", "flight: 3\n", "config.yaml"),
         ("events.jsonl", '{"event": "created"}\n{not json\n', "line 2 is not valid JSON"),
+        ("sortie.yaml", b"\x85\xff\x00policy", "sortie.yaml: not a text file"),
+        ("config.yaml", b"\xbc\x01garbage", "config.yaml: not a text file"),
+        ("events.jsonl", b'{"event": "created"}\n\xbc\xff\n', "line 2 is not valid JSON"),
     ],
 )
 def test_corrupt_files_give_one_line(tmp_path, settings, file, text, match):
@@ -101,11 +104,26 @@ def test_corrupt_files_give_one_line(tmp_path, settings, file, text, match):
     p = s.path / file
     if text is None:
         p.write_text(p.read_text().replace("policy: mcts", "policy: bogus"))
+    elif isinstance(text, bytes):  # binary garbage: must not be a UnicodeDecodeError traceback
+        p.write_bytes(text)
     else:
         p.write_text(text)
     with pytest.raises(SortieError, match=match) as e:
         Sortie.load(s.path)
     assert "\n" not in str(e.value)
+
+
+def test_torn_last_event_line_is_ignored_and_cut_before_the_next(tmp_path, settings):
+    # A process killed while appending leaves half a line with no newline: the folder still
+    # loads, and the next event starts on its own line instead of gluing onto the fragment.
+    s = Sortie.create(tmp_path / "s", "mcts", settings)
+    p = s.path / "events.jsonl"
+    with open(p, "a") as f:
+        f.write('{"time": "x", "ev')
+    assert [e["event"] for e in Sortie.load(s.path).events()] == ["created"]
+    s.log("after")
+    assert [e["event"] for e in Sortie.load(s.path).events()] == ["created", "after"]
+    assert p.read_text().endswith("\n")
 
 
 def test_hand_edited_card_and_folder_names(tmp_path, settings):
