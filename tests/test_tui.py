@@ -206,6 +206,14 @@ class _Sender:
         self.sock.close()
 
 
+def _send_card_frames(app: CockpitApp, settings, n: int) -> None:
+    """n frames of the card's maneuver at 5 Hz (t = 0, 0.2, ...) to the cockpit over UDP."""
+    s = _Sender(app.listener.port)
+    for i in range(n):
+        s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
+    s.close()
+
+
 async def _until(pilot, cond: Callable[[], bool], timeout: float = 20.0) -> None:
     t0 = time.monotonic()
     while not cond():
@@ -217,6 +225,21 @@ async def _until(pilot, cond: Callable[[], bool], timeout: float = 20.0) -> None
 def _new_sortie(tmp_path: Path, settings, policy: str = "fixed") -> Path:
     d = tmp_path / "sortie"
     Sortie.create(d, policy, settings, seed=3)
+    return d
+
+
+def _sample(name: str) -> Path:
+    """tests/samples/<name>; skips the test when the samples have not been built."""
+    src = SAMPLES / name
+    if not src.exists():
+        pytest.skip(f"tests/samples/{name} missing: run tests/samples/make_samples.py")
+    return src
+
+
+def _sample_copy(tmp_path: Path, name: str, dest: str | None = None) -> Path:
+    """A copy of sample sortie `name` to work on, at tmp_path/(dest or name)."""
+    d = tmp_path / (dest or name)
+    shutil.copytree(_sample(name), d)
     return d
 
 
@@ -351,11 +374,7 @@ def test_quit_while_recording_asks_then_saves(tmp_path, settings):
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             await pilot.press("r")
-            m = app.card.maneuver
-            s = _Sender(app.listener.port)
-            for i in range(10):
-                s.send(encode_frame(_frame(m, settings, 0.2 * i)))
-            s.close()
+            _send_card_frames(app, settings, 10)
             await _until(pilot, lambda: app.tap.frames == 10)
             await pilot.press("q")
             assert isinstance(app.screen, ConfirmScreen)
@@ -376,10 +395,7 @@ def test_quit_while_recording_asks_then_saves(tmp_path, settings):
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             await pilot.press("r")
-            s = _Sender(app.listener.port)
-            for i in range(7):
-                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
-            s.close()
+            _send_card_frames(app, settings, 7)
             await _until(pilot, lambda: app.tap.frames == 7)
             await pilot.press("q")
             await pilot.press("y")
@@ -460,11 +476,7 @@ def test_baseline_flown_on_the_standin_over_udp(tmp_path, settings):
 def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings):
     """From a sample sortie after fit-baseline and one plan: fly the planned card on the
     stand-in, accept, and watch update → plan (progress bar) → the next planned card."""
-    src = SAMPLES / "planned"
-    if not src.exists():
-        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
-    d = tmp_path / "planned"
-    shutil.copytree(src, d)
+    d = _sample_copy(tmp_path, "planned")
 
     async def run() -> None:
         app = CockpitApp(d, source="sim", host="127.0.0.1", port=0, speed=25.0)
@@ -491,13 +503,8 @@ def test_planned_card_flown_on_the_standin_then_planned_again(tmp_path, settings
 def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, settings):
     """A folder left at phase update reopens on its debrief (accept runs the update); with
     force the recording is moved aside instead (the card is flown again, nothing deleted)."""
-    src = SAMPLES / "recorded"
-    if not src.exists():
-        pytest.skip("tests/samples/recorded missing: run tests/samples/make_samples.py")
-    d = tmp_path / "recorded"
-    shutil.copytree(src, d)
-    d2 = tmp_path / "forced"
-    shutil.copytree(src, d2)
+    d = _sample_copy(tmp_path, "recorded")
+    d2 = _sample_copy(tmp_path, "recorded", "forced")
 
     async def run() -> None:
         app = CockpitApp(d, host="127.0.0.1", port=0)
@@ -524,11 +531,7 @@ def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, setti
 
 
 def test_a_failing_step_is_one_line_and_loses_nothing(tmp_path, settings, monkeypatch):
-    src = SAMPLES / "recorded"
-    if not src.exists():
-        pytest.skip("tests/samples/recorded missing: run tests/samples/make_samples.py")
-    d = tmp_path / "recorded"
-    shutil.copytree(src, d)
+    d = _sample_copy(tmp_path, "recorded")
     from ftplan import workflow
     from ftplan.errors import SortieError
 
@@ -559,11 +562,7 @@ def test_a_failing_step_is_one_line_and_loses_nothing(tmp_path, settings, monkey
 def test_ui_answers_keys_while_the_planner_runs(tmp_path, settings, monkeypatch):
     """The planner runs in a worker thread: help opens and closes mid-plan, the progress bar
     moves, and the plan still completes."""
-    src = SAMPLES / "planned"
-    if not src.exists():
-        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
-    d = tmp_path / "planned"
-    shutil.copytree(src, d)
+    d = _sample_copy(tmp_path, "planned")
     sortie = Sortie.load(d)
     # Back to phase plan: drop the sample's planned card (it is not flown yet).
     shutil.rmtree(sortie.slot_for(4).path)
@@ -609,11 +608,7 @@ def test_ui_answers_keys_while_the_planner_runs(tmp_path, settings, monkeypatch)
 def test_third_baseline_accept_runs_fit_baseline_and_plan_from_the_same_screen(tmp_path):
     """Accepting the third baseline's debrief: update → fit-baseline → plan (MCTS, progress) →
     the first planned card, all on the one update-and-plan screen."""
-    src = SAMPLES / "planned"
-    if not src.exists():
-        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
-    d = tmp_path / "planned"
-    shutil.copytree(src, d)
+    d = _sample_copy(tmp_path, "planned")
     # Back to "third baseline recorded, not yet updated": drop what update/fit/plan wrote.
     for sub in ("model", "plans"):
         shutil.rmtree(d / sub)
@@ -654,10 +649,7 @@ def test_why_table_matches_the_plans_rationale_file():
 
     from ftplan.tui.card import load_why, why_renderable
 
-    src = SAMPLES / "planned"
-    if not src.exists():
-        pytest.skip("tests/samples/planned missing: run tests/samples/make_samples.py")
-    sortie = Sortie.load(src)
+    sortie = Sortie.load(_sample("planned"))
     card = sortie.read_card(sortie.slots()[-1])
     raw = json.loads((sortie.plan_dir(card.index) / "rationale.json").read_text())
     by_id = {c["id"]: c for c in raw["candidates"]}
@@ -681,10 +673,7 @@ def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             await pilot.press("r")
-            s = _Sender(app.listener.port)
-            for i in range(12):
-                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
-            s.close()
+            _send_card_frames(app, settings, 12)
             await _until(pilot, lambda: app.tap.frames == 12)
             app.exit(0)
             await pilot.pause()
@@ -730,10 +719,7 @@ def test_link_strip_goes_receiving_then_stale_when_the_sender_stops(tmp_path, se
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             assert app.link_view().state == "waiting"
-            s = _Sender(app.listener.port)
-            for i in range(5):
-                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
-            s.close()
+            _send_card_frames(app, settings, 5)
             await _until(pilot, lambda: app.link_view().state == "receiving", timeout=5)
             await pilot.pause(0.2)
             strip = plain(link_renderable(app.query_one("#link").view))
@@ -754,10 +740,7 @@ def test_discard_asks_then_moves_the_recording_aside(tmp_path, settings):
         async with app.run_test(size=(80, 24)) as pilot:
             await pilot.pause()
             await pilot.press("r")
-            s = _Sender(app.listener.port)
-            for i in range(10):
-                s.send(encode_frame(_frame(app.card.maneuver, settings, 0.2 * i)))
-            s.close()
+            _send_card_frames(app, settings, 10)
             await _until(pilot, lambda: app.tap.frames == 10)
             await pilot.press("s")
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
