@@ -184,6 +184,18 @@ def test_status_lines(fitted):
     assert len(st.cards) == 3 and all("[updated]" in c for c in st.cards)
 
 
+def test_status_flags_a_recording_cut_short(tmp_path, settings):
+    # kill -9 mid-recording: telemetry.csv exists but the recorder never wrote recording.yaml
+    sortie = Sortie.create(tmp_path / "s", "mcts", settings, source="sim")
+    wf.next_card(sortie)
+    slot = sortie.slots()[-1]
+    slot.telemetry_path.write_text("time_s [s],maneuver_id\n0.0,x\n")
+    (line,) = wf.status(sortie).cards
+    assert "cut short" in line and "fly --force" in line
+    slot.recording_path.write_text("frames: 1\n")
+    assert "[recorded]" in wf.status(sortie).cards[0]
+
+
 def test_acquisition_recomputed_from_the_example_sortie():
     from pathlib import Path
 
