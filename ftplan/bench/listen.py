@@ -94,8 +94,7 @@ def _step(rate: float, count: int, pkt: bytes, offset: int) -> dict:
         elapsed = float(proc.stdout.strip())
         # Wait for the tail to drain: done when all arrived or nothing new for 0.5 s.
         last, quiet_since = -1, time.monotonic()
-        while lis.link().frames < count and time.monotonic() - quiet_since < 0.5:
-            n = lis.link().frames
+        while (n := lis.link().frames) < count and time.monotonic() - quiet_since < 0.5:
             if n != last:
                 last, quiet_since = n, time.monotonic()
             time.sleep(0.01)
