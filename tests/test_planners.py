@@ -26,7 +26,7 @@ def _with(settings, **blocks):
 
 
 @pytest.fixture(scope="module")
-def world(settings, models, candidates):
+def world(settings, models):
     rng = np.random.default_rng(3)
     x = np.vstack([synthesize(m, models, settings).states for m in settings.baseline])
     x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
