@@ -178,6 +178,18 @@ def test_corrupt_model_file_is_one_line(fitted, tmp_path):
         wf.plan(sortie)
 
 
+def test_hand_edited_gp_arrays_name_the_file(fitted, tmp_path):
+    # x and y out of step, or NaN in x: the message must say which file, not just "GP needs"
+    sortie = _copy(fitted, tmp_path)
+    gp = sortie.model_dir / "gp.npz"
+    good = read_npz(gp)
+    for bad in ({"y": good["y"][:-5]}, {"x": np.where(np.eye(*good["x"].shape), np.nan, 0.0)}):
+        np.savez(gp, **{**good, **bad})
+        with pytest.raises(SortieError, match=r"model/gp.npz: corrupt GP belief") as e:
+            wf.load_model(sortie)
+        assert "\n" not in str(e.value)
+
+
 def test_status_lines(fitted):
     st = wf.status(Sortie.load(fitted[0]))
     assert st.phase == "plan" and st.baseline_done == 3 and st.planned_total == 2

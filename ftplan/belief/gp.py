@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -292,7 +293,7 @@ class GPBelief:
         try:
             with np.load(path, allow_pickle=False) as d:
                 data = {k: d[k] for k in d.files}
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
             raise BeliefFileError(f"{path}: cannot read GP belief ({e})") from None
         need = [
             "format",
@@ -324,7 +325,8 @@ class GPBelief:
                 scaling=InputScaling(data["scale_lower"], data["scale_upper"]),
                 jitter=tuple(float(v) for v in data["jitter"]),
             )
-        except ValueError as e:
+        except (ValueError, TypeError, IndexError, NumericalError) as e:
+            # a hand-edited or mixed-up file: name it (the constructor's own message does not)
             raise BeliefFileError(f"{path}: corrupt GP belief ({e})") from None
 
 
