@@ -402,6 +402,8 @@ def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
         TimeElapsedColumn(),
         console=err,
         transient=True,
+        # off a terminal the bar is noise, and its closing newline would precede an error line
+        disable=not err.is_terminal,
     ) as bar:
         task = bar.add_task(f"{sortie.policy}: simulations", total=None)
 

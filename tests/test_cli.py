@@ -18,7 +18,7 @@ def _run(*args: str):
 
 def _assert_one_line_error(result, *needles: str) -> None:
     assert result.exit_code != 0
-    err = result.stderr.strip()
+    err = result.stderr.rstrip()  # not lstrip: a blank line before the error is noise too
     assert err.startswith("ftplan: error:") and "\n" not in err, err
     assert "Traceback" not in result.output + result.stderr
     for n in needles:
