@@ -174,7 +174,10 @@ def fly(
         bool, typer.Option("--no-tui", help="Record headless with a console readout.")
     ] = False,
     port: Annotated[
-        int, typer.Option(help="UDP port to listen on (X-Plane's data output destination).")
+        int,
+        typer.Option(
+            min=0, max=65535, help="UDP port to listen on (X-Plane's data output destination)."
+        ),
     ] = 49003,
     host: Annotated[str, typer.Option(help="Address to listen on.")] = "0.0.0.0",
     allow_from: Annotated[
@@ -545,7 +548,7 @@ def sim(
     ] = None,
     host: Annotated[str, typer.Option(help="Where to send X-Plane DATA packets.")] = "127.0.0.1",
     port: Annotated[
-        int, typer.Option(help="UDP port of the listener (ftplan fly --port).")
+        int, typer.Option(min=1, max=65535, help="UDP port of the listener (ftplan fly --port).")
     ] = 49003,
     realtime: Annotated[
         float,

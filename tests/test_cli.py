@@ -93,6 +93,21 @@ def test_corrupt_files_are_one_line(tmp_path):
     _assert_one_line_error(_run("fly", tmp_path / "u", "--no-tui"), "events.jsonl", "line 1")
 
 
+def test_port_out_of_range_is_refused_before_anything_moves(tmp_path):
+    # --port 99999 was an OverflowError traceback from bind() (fly) or packets sent nowhere (sim)
+    from ftplan.sim.sender import SenderError, XPlaneSender
+    from ftplan.telemetry.listener import Listener, ListenerError
+
+    _run("new", tmp_path / "s")
+    for args in (("fly", tmp_path / "s", "--no-tui", "--port", "99999"), ("sim", "--port", "0")):
+        r = _run(*args)
+        assert r.exit_code == 2 and "--port" in r.stderr and "Traceback" not in r.output
+    with pytest.raises(ListenerError, match="99999: not a port"):
+        Listener("127.0.0.1", 99999).start()
+    with pytest.raises(SenderError, match="not a port"):
+        XPlaneSender("127.0.0.1", 99999)
+
+
 def test_busy_port_is_one_line(tmp_path):
     import socket
 

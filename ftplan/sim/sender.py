@@ -23,6 +23,8 @@ class XPlaneSender:
 
     def __init__(self, host: str, port: int, cfg: XPlaneConfig | None = None) -> None:
         self.cfg = cfg if cfg is not None else default_config()
+        if not 0 < int(port) <= 65535:  # getaddrinfo takes 99999 and the packets go nowhere
+            raise SenderError(f"cannot send telemetry to {host}:{port}: not a port (1-65535)")
         try:
             infos = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)
         except (socket.gaierror, OverflowError) as e:

@@ -119,6 +119,11 @@ class Listener:
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.receive_buffer_bytes)
         try:
             sock.bind((self.host, self._requested_port))
+        except OverflowError:  # Python checks the range itself, before the OS sees it
+            sock.close()
+            raise ListenerError(
+                f"UDP port {self._requested_port}: not a port number (0-65535)"
+            ) from None
         except OSError as e:
             sock.close()
             where = f"UDP port {self._requested_port} on {self.host}"
