@@ -44,6 +44,7 @@ from ftplan.sortie import (
     read_mapping,
     read_npz,
 )
+from ftplan.telemetry.channels import CHANNELS
 from ftplan.telemetry.recorder import Recorder, RecordingError, Telemetry, read_telemetry
 
 if TYPE_CHECKING:
@@ -294,6 +295,14 @@ def _telemetry(slot: ManeuverSlot) -> Telemetry:
         tel = read_telemetry(slot.telemetry_path)
     except RecordingError as e:
         raise SortieError(str(e)) from None
+    # The recorder always writes every channel's column (empty cells when not sent), so a
+    # missing one means the file was edited by hand; say so instead of a KeyError later.
+    missing = [c.name for c in CHANNELS if c.required and c.name not in tel]
+    if missing:
+        raise SortieError(
+            f"{slot.telemetry_path}: missing column(s) {', '.join(missing)} (hand-edited? the "
+            "recorder writes every channel)"
+        )
     if len(tel) < 2:
         raise SortieError(
             f"{slot.telemetry_path}: {len(tel)} row(s) recorded; fly the card again with --force"

@@ -208,6 +208,21 @@ def test_status_flags_a_recording_cut_short(tmp_path, settings):
     assert "[recorded]" in wf.status(sortie).cards[0]
 
 
+def test_missing_telemetry_column_is_one_line(tmp_path, settings):
+    # a hand-edited CSV without nz_g (or fuel_lb) was a KeyError traceback in the debrief
+    from ftplan.telemetry.channels import CHANNELS
+
+    sortie = Sortie.create(tmp_path / "s", "mcts", settings, source="sim")
+    wf.next_card(sortie)
+    slot = sortie.slots()[-1]
+    cols = [f"{c.name} [{c.unit}]" for c in CHANNELS if c.name != "nz_g"] + ["maneuver_id"]
+    row = ",".join(["0.5"] * (len(cols) - 1) + ["m"])
+    slot.telemetry_path.write_text(",".join(cols) + "\n" + (row + "\n") * 3)
+    with pytest.raises(SortieError, match=r"telemetry.csv: missing column\(s\) nz_g") as e:
+        wf.update(sortie)
+    assert "\n" not in str(e.value) and not slot.debrief_path.exists()
+
+
 def test_acquisition_recomputed_from_the_example_sortie():
     from pathlib import Path
 
