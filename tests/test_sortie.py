@@ -152,6 +152,20 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["f.bin"]  # no temp file left behind
 
 
+def test_atomic_write_to_an_unwritable_folder_names_the_target(tmp_path, monkeypatch):
+    # read-only folder: the error named the random .f.bin.XXXX.tmp, not the file being written
+    import errno
+    import tempfile
+
+    def refuse(*_a, **_k):
+        raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / ".f.bin.x.tmp"))
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    with pytest.raises(OSError) as e:
+        atomic_write_bytes(tmp_path / "f.bin", b"new")
+    assert e.value.filename == str(tmp_path / "f.bin") and "Read-only" in e.value.strerror
+
+
 def test_npz_round_trip_and_corruption(tmp_path):
     p = tmp_path / "a.npz"
     atomic_write_npz(p, x=np.arange(5.0))
