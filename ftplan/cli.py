@@ -211,6 +211,11 @@ def fly(
     """Record the next card's maneuver (the three baseline cards come first)."""
     from ftplan.sortie import Phase, Sortie
 
+    # before anything is recorded: --duration -5 or nan used to save an empty recording that
+    # then blocked the card until `fly --force`
+    for flag, value in (("--duration", duration), ("--realtime", realtime)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise SortieError(f"{flag}: must be a positive number, got {value:g}")
     sortie = Sortie.load(sortie_dir)
     src = source or sortie.source
     if src not in ("xplane", "sim"):

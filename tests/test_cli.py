@@ -108,6 +108,14 @@ def test_port_out_of_range_is_refused_before_anything_moves(tmp_path):
         XPlaneSender("127.0.0.1", 99999)
 
 
+@pytest.mark.parametrize("flag", ["--duration", "--realtime"])
+@pytest.mark.parametrize("value", ["-5", "0", "nan"])
+def test_nonpositive_duration_or_speed_records_nothing(tmp_path, flag, value):
+    _run("new", tmp_path / "s")
+    _assert_one_line_error(_run("fly", tmp_path / "s", "--no-tui", flag, value), flag, "positive")
+    assert not (tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv").exists()
+
+
 def test_busy_port_is_one_line(tmp_path):
     import socket
 
