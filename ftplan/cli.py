@@ -514,8 +514,8 @@ def campaign(
             progress=progress,
         )
     wall = time.monotonic() - t0
-    for name, msg in result.failures:
-        err.print(f"ftplan: sortie {name} failed: {msg}", markup=False)
+    for name, msg in result.failures:  # typer.echo: rich would wrap a long path mid-message
+        typer.echo(f"ftplan: sortie {name} failed: {' '.join(msg.split())}", err=True)
     rep = build_report(result.sortie_dirs)
     figs = write_figures(rep.summary, out_dir / "figures")
     result.write_reports(rep, wall)

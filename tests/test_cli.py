@@ -116,6 +116,17 @@ def test_nonpositive_duration_or_speed_records_nothing(tmp_path, flag, value):
     assert not (tmp_path / "s" / "maneuvers" / "01_baseline" / "telemetry.csv").exists()
 
 
+def test_campaign_failure_is_one_unwrapped_line(tmp_path):
+    # rich wrapped "sortie X failed: <long path>: not valid YAML at line\n2" at 80 columns
+    sortie = tmp_path / "a-rather-long-campaign-folder-name" / "mcts-00"
+    _run("new", sortie, "--source", "sim")
+    (sortie / "sortie.yaml").write_text("policy: [\n")
+    r = _run("campaign", sortie.parent, "--policies", "mcts", "--runs", "1")
+    assert r.exit_code != 0 and "Traceback" not in r.output
+    (line,) = [ln for ln in r.stderr.splitlines() if "failed:" in ln]
+    assert line.startswith("ftplan: sortie mcts-00 failed:") and "not valid YAML at line 2" in line
+
+
 def test_busy_port_is_one_line(tmp_path):
     import socket
 
