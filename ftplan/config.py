@@ -211,7 +211,8 @@ def _build(tp: Any, value: Any, where: str, file: str) -> Any:
     """Convert a YAML value to the annotated type, or raise ConfigError naming file and field."""
 
     def fail(problem: str) -> typing.NoReturn:
-        raise ConfigError(f"{file}: {where}: {problem}")
+        # top level (where == ""): "file: problem", not "file: : problem"
+        raise ConfigError(f"{file}: {where}: {problem}" if where else f"{file}: {problem}")
 
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):

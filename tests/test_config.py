@@ -45,6 +45,7 @@ def _write(tmp_path: Path, mutate) -> Path:
         ),
         (lambda d: d["gp"].pop("noise_variance"), "gp.noise_variance: missing"),
         (lambda d: d["mcts"].__setitem__("bogus", 1), "mcts: unknown field(s) bogus"),
+        (lambda d: d.__setitem__("bogus", 1), ".yaml: unknown field(s) bogus"),  # not ": : "
         (lambda d: d["baseline"][0].__setitem__("g_peak", 0.5), "baseline[0]: bad maneuver"),
     ],
 )
