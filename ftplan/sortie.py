@@ -420,6 +420,22 @@ class Sortie:
             expected = self.slot_for(i)
             if s.index != i or s.kind != expected.kind:
                 raise SortieError(f"{s.path}: out of sequence, expected {expected.path.name}")
+        # The cycle only ever adds a folder after the previous one was recorded and updated,
+        # and update only runs on a recording: anything else is a file deleted or moved by
+        # hand, and deriving the phase from it would fly a card twice or skip one.
+        for s in found:
+            if s.updated and not s.recorded:
+                raise SortieError(
+                    f"{s.telemetry_path}: missing although {s.debrief_path.name} exists "
+                    "(moved or deleted by hand?); put the recording back"
+                )
+        for s in found[:-1]:
+            if not s.updated:
+                missing = s.debrief_path if s.recorded else s.telemetry_path
+                raise SortieError(
+                    f"{missing}: missing although later maneuvers exist (moved or deleted by "
+                    "hand?); put it back"
+                )
         return found
 
     # ---- phase

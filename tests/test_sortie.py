@@ -126,6 +126,25 @@ def test_torn_last_event_line_is_ignored_and_cut_before_the_next(tmp_path, setti
     assert p.read_text().endswith("\n")
 
 
+def test_deleted_recording_or_debrief_is_one_line_not_a_wrong_phase(tmp_path, settings):
+    # A deleted telemetry.csv under a debrief made the phase 'fly' again (the card would be
+    # flown into a folder that is already debriefed); a deleted earlier debrief sent the
+    # sortie back to 'fly' as well. Both are now reported, naming the missing file.
+    s = Sortie.create(tmp_path / "s", "mcts", settings)
+    for i in (1, 2):
+        slot = s.write_card(_card(s, i))
+        slot.telemetry_path.write_text("t\n")
+        slot.debrief_path.write_text("index: 1\n")
+    first, second = s.slots()
+    second.telemetry_path.unlink()
+    with pytest.raises(SortieError, match="02_baseline/telemetry.csv: missing although debrief"):
+        Sortie.load(s.path)
+    second.telemetry_path.write_text("t\n")
+    first.debrief_path.unlink()
+    with pytest.raises(SortieError, match="01_baseline/debrief.yaml: missing although later"):
+        Sortie.load(s.path)
+
+
 def test_hand_edited_card_and_folder_names(tmp_path, settings):
     s = Sortie.create(tmp_path / "s", "mcts", settings)
     slot = s.write_card(_card(s, 1))
