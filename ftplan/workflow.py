@@ -291,17 +291,19 @@ def begin_recording(
 
 
 def _telemetry(slot: ManeuverSlot) -> Telemetry:
+    # not yet debriefed: the way on is to fly the card again (--force keeps the bad file aside)
+    hint = "" if slot.updated else f"; `ftplan fly {slot.path.parent.parent} --force` redoes it"
     try:
         tel = read_telemetry(slot.telemetry_path)
     except RecordingError as e:
-        raise SortieError(str(e)) from None
+        raise SortieError(f"{e}{hint}") from None
     # The recorder always writes every channel's column (empty cells when not sent), so a
     # missing one means the file was edited by hand; say so instead of a KeyError later.
     missing = [c.name for c in CHANNELS if c.required and c.name not in tel]
     if missing:
         raise SortieError(
             f"{slot.telemetry_path}: missing column(s) {', '.join(missing)} (hand-edited? the "
-            "recorder writes every channel)"
+            f"recorder writes every channel){hint}"
         )
     if len(tel) < 2:
         raise SortieError(

@@ -221,6 +221,10 @@ def test_missing_telemetry_column_is_one_line(tmp_path, settings):
     with pytest.raises(SortieError, match=r"telemetry.csv: missing column\(s\) nz_g") as e:
         wf.update(sortie)
     assert "\n" not in str(e.value) and not slot.debrief_path.exists()
+    assert f"`ftplan fly {sortie.path} --force` redoes it" in str(e.value)  # the way on
+    slot.telemetry_path.write_text("")  # killed between open and header
+    with pytest.raises(SortieError, match=r"empty file .*fly .* --force` redoes it"):
+        wf.update(sortie)
 
 
 def test_acquisition_recomputed_from_the_example_sortie():
