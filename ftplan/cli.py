@@ -80,7 +80,18 @@ def _one_line(e: BaseException) -> str:
 def _print_json(data: Any) -> None:
     from ftplan.sortie import _plain
 
-    sys.stdout.write(json.dumps(_plain(data), indent=1, allow_nan=False) + "\n")
+    sys.stdout.write(json.dumps(_finite(_plain(data)), indent=1, allow_nan=False) + "\n")
+
+
+def _finite(obj: Any) -> Any:
+    """±inf (e.g. from a hand-edited debrief) to null: strict JSON has no infinities."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def _fmt(x: float | None, spec: str) -> str:

@@ -202,7 +202,7 @@ def _plain(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return _plain(obj.tolist())
     if isinstance(obj, np.generic):
-        return obj.item()
+        return _plain(obj.item())  # a numpy NaN too must become None below
     if isinstance(obj, Enum):
         return obj.value
     if isinstance(obj, Path):

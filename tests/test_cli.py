@@ -127,6 +127,19 @@ def test_campaign_failure_is_one_unwrapped_line(tmp_path):
     assert line.startswith("ftplan: sortie mcts-00 failed:") and "not valid YAML at line 2" in line
 
 
+def test_json_output_survives_nan_and_inf(capsys):
+    # a hand-edited debrief (U: .nan / .inf) crashed `report --json` with a ValueError
+    # traceback: numpy NaN slipped past _plain and strict JSON has no infinities
+    import math
+
+    import numpy as np
+
+    from ftplan.cli import _print_json
+
+    _print_json({"a": np.float64("nan"), "b": [math.inf, np.float32(-np.inf)], "c": 1.5})
+    assert json.loads(capsys.readouterr().out) == {"a": None, "b": [None, None], "c": 1.5}
+
+
 def test_busy_port_is_one_line(tmp_path):
     import socket
 
