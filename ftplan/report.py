@@ -355,7 +355,8 @@ def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
     ax.set_ylabel(r"cumulative $\sum_{i\leq k} \Delta U_i$")
     ax.set_title("Cumulative uncertainty reduction (±1σ across sorties)")
     ax.grid(alpha=0.3)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:  # nothing planned yet: no curves, no warning
+        ax.legend()
     paths = [out / "cumulative_dU.png", out / "cumulative_dU.svg"]
     for p in paths:
         fig.savefig(p, dpi=120)
