@@ -141,6 +141,19 @@ def test_summary_json_structure_and_welch_pairs(tmp_path):
     assert paths[0].read_bytes()[:4] == b"\x89PNG" and b"<svg" in paths[1].read_bytes()[:500]
 
 
+def test_figures_with_no_planned_maneuvers_warn_nothing(tmp_path):
+    # only the baseline flown: no curves, and matplotlib's "No artists with labels" warning
+    # went to stderr under an otherwise clean report
+    import warnings
+
+    from ftplan.report import write_figures
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        summary = {"policies": {"mcts": {"n": 1, "cum_dU_mean": [], "cum_dU_sd": []}}}
+        write_figures(summary, tmp_path)
+
+
 def test_example_sortie_reports():
     """sorties/example (an MCTS sortie flown on the stand-in) loads and reports as committed."""
     from pathlib import Path
