@@ -341,6 +341,11 @@ def load_settings(path: str | Path | None = None) -> Settings:
             sub = (path.parent / ref).resolve()
             if not sub.exists():
                 sub = (CONFIG_DIR / ref).resolve()
+            if not sub.exists():  # name the file that refers to it and both places looked in
+                raise ConfigError(
+                    f"{path}: {key}: {ref!r} not found (looked beside this file and in "
+                    f"{CONFIG_DIR})"
+                )
             sub_data = read_yaml(sub)
             data[key] = sub_data
             try:

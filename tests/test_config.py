@@ -63,6 +63,14 @@ def test_snapshot_round_trip(tmp_path, settings):
     assert load_settings(p).to_dict() == settings.to_dict()
 
 
+def test_missing_referenced_file_names_the_referring_file(tmp_path):
+    # was "<package>/configs/nope.yaml: cannot read", a path the user never wrote
+    p = _write(tmp_path, lambda d: d.__setitem__("aircraft", "nope.yaml"))
+    with pytest.raises(ConfigError, match=r"aircraft: 'nope.yaml' not found") as e:
+        load_settings(p)
+    assert str(e.value).startswith(str(p))
+
+
 def test_not_yaml(tmp_path):
     p = tmp_path / "x.yaml"
     p.write_text("a: [1, 2\n")
