@@ -119,9 +119,9 @@ def status(sortie: Sortie) -> SortieStatus:
     for s in slots:
         state = "updated" if s.updated else ("recorded" if s.recorded else "to fly")
         if state == "recorded" and not s.recording_path.exists():
-            # the recorder writes recording.yaml when it closes: without it the process was
-            # killed mid-recording; update still ingests what was saved, --force flies it again
-            state = "recorded, cut short: update uses it, fly --force redoes it"
+            # the recorder writes recording.yaml when it closes: without it a fly is still
+            # running or was killed; update ingests what was saved, --force flies it again
+            state = "still recording, or cut short: update uses it, fly --force redoes it"
         label = sortie.read_card(s).maneuver.label() if s.card_path.exists() else "?"
         lines.append(f"{s.path.name}  {label}  [{state}]")
     return SortieStatus(
