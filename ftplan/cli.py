@@ -34,6 +34,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # markdown: docstring paragraphs reflow to the terminal instead of keeping source line breaks
+    rich_markup_mode="markdown",
 )
 
 # Pipes and files get a wide page so the tables stay readable; a terminal gets its own width.
