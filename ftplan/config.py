@@ -23,18 +23,19 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ftplan.yaml"
 
 
-def _rng(lo: float | None = None, hi: float | None = None, *, open_lo: bool = False) -> dict:
+def value_range(lo: float | None = None, hi: float | None = None, *, open_lo: bool = False) -> dict:
+    """Field metadata that build() checks: lo <= v <= hi (lo < v with open_lo); None = unbounded."""
     return {"range": (lo, hi, open_lo)}
 
 
 @dataclass(frozen=True)
 class Flight:
-    reference_altitude_ft: float = field(metadata=_rng(0.0, 60000.0))
-    steady_segment_s: float = field(metadata=_rng(0.0, 60.0))
-    sample_rate_hz: float = field(metadata=_rng(0.0, 1000.0, open_lo=True))
-    peak_hold_s: float = field(metadata=_rng(0.0, 60.0))
+    reference_altitude_ft: float = field(metadata=value_range(0.0, 60000.0))
+    steady_segment_s: float = field(metadata=value_range(0.0, 60.0))
+    sample_rate_hz: float = field(metadata=value_range(0.0, 1000.0, open_lo=True))
+    peak_hold_s: float = field(metadata=value_range(0.0, 60.0))
     return_rate: str | float = "gdot_up"
-    initial_fuel_lb: float = field(default=5000.0, metadata=_rng(0.0, 20000.0, open_lo=True))
+    initial_fuel_lb: float = field(default=5000.0, metadata=value_range(0.0, 20000.0, open_lo=True))
 
     def return_rate_g_s(self, gdot_up: float) -> float:
         """Rate (g/s, positive) of the g_min -> 1 g return leg (paper leaves it open)."""
@@ -72,7 +73,7 @@ class ActionSpace:
 class Span:
     start: float
     stop: float
-    step: float = field(metadata=_rng(0.0, None, open_lo=True))
+    step: float = field(metadata=value_range(0.0, None, open_lo=True))
 
     def values(self) -> tuple[float, ...]:
         n = int(round((self.stop - self.start) / self.step)) + 1
@@ -90,19 +91,19 @@ class EvaluationGrid:
 @dataclass(frozen=True)
 class GPSettings:
     kernel: str
-    noise_variance: float = field(metadata=_rng(0.0, None, open_lo=True))
+    noise_variance: float = field(metadata=value_range(0.0, None, open_lo=True))
     optimizer: str = "nelder-mead"
     optimize_signal_variance: bool = True
-    initial_length_scale: float = field(default=0.5, metadata=_rng(0.0, None, open_lo=True))
+    initial_length_scale: float = field(default=0.5, metadata=value_range(0.0, None, open_lo=True))
     length_scale_bounds: tuple[float, float] = (1e-2, 1e2)
-    max_iterations: int = field(default=2000, metadata=_rng(1, None))
+    max_iterations: int = field(default=2000, metadata=value_range(1, None))
     jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6)
 
 
 @dataclass(frozen=True)
 class LiftModelSettings:
-    mach_transition: float = field(metadata=_rng(0.0, 5.0, open_lo=True))
-    transition_width: float = field(metadata=_rng(0.0, 1.0, open_lo=True))
+    mach_transition: float = field(metadata=value_range(0.0, 5.0, open_lo=True))
+    transition_width: float = field(metadata=value_range(0.0, 1.0, open_lo=True))
 
 
 @dataclass(frozen=True)
@@ -110,22 +111,22 @@ class MCTSSettings:
     """UCB1 MCTS (Sec. III): a* = argmax Q(s,a) + c sqrt(ln N(s) / N(s,a)); depth d, discount gamma,
     m = simulations_per_action * |A| simulations per planning call, leaf value at the horizon."""
 
-    exploration: float = field(metadata=_rng(0.0, None))
-    depth: int = field(metadata=_rng(1, 10))
-    discount: float = field(metadata=_rng(0.0, 1.0))
-    simulations_per_action: int = field(metadata=_rng(1, 10000))
+    exploration: float = field(metadata=value_range(0.0, None))
+    depth: int = field(metadata=value_range(1, 10))
+    discount: float = field(metadata=value_range(0.0, 1.0))
+    simulations_per_action: int = field(metadata=value_range(1, 10000))
     leaf_value: float = 0.0
     seed: int = 0
 
 
 @dataclass(frozen=True)
 class RewardSettings:
-    lambda_fuel: float = field(metadata=_rng(0.0, None))
-    lambda_trans: float = field(metadata=_rng(0.0, None))
-    mach_max: float = field(metadata=_rng(0.0, 5.0, open_lo=True))
-    mach_min: float = field(metadata=_rng(0.0, 5.0))
-    k_accel: float = field(metadata=_rng(0.0, None))
-    k_decel: float = field(metadata=_rng(0.0, None))
+    lambda_fuel: float = field(metadata=value_range(0.0, None))
+    lambda_trans: float = field(metadata=value_range(0.0, None))
+    mach_max: float = field(metadata=value_range(0.0, 5.0, open_lo=True))
+    mach_min: float = field(metadata=value_range(0.0, 5.0))
+    k_accel: float = field(metadata=value_range(0.0, None))
+    k_decel: float = field(metadata=value_range(0.0, None))
 
 
 @dataclass(frozen=True)
@@ -136,7 +137,7 @@ class GreedySettings:
 @dataclass(frozen=True)
 class Inertia:
     ixx: float
-    iyy: float = field(metadata=_rng(0.0, None, open_lo=True))
+    iyy: float = field(metadata=value_range(0.0, None, open_lo=True))
     izz: float
     ixz: float
 
@@ -150,12 +151,12 @@ class LoadLimits:
 @dataclass(frozen=True)
 class Aircraft:
     name: str
-    wing_area_ft2: float = field(metadata=_rng(0.0, None, open_lo=True))
-    mean_chord_ft: float = field(metadata=_rng(0.0, None, open_lo=True))
-    zero_fuel_weight_lb: float = field(metadata=_rng(0.0, None, open_lo=True))
+    wing_area_ft2: float = field(metadata=value_range(0.0, None, open_lo=True))
+    mean_chord_ft: float = field(metadata=value_range(0.0, None, open_lo=True))
+    zero_fuel_weight_lb: float = field(metadata=value_range(0.0, None, open_lo=True))
     inertia_slug_ft2: Inertia
     load_limits_g: LoadLimits
-    stabilator_limit_rad: float = field(metadata=_rng(0.0, 1.6, open_lo=True))
+    stabilator_limit_rad: float = field(metadata=value_range(0.0, 1.6, open_lo=True))
 
 
 @dataclass(frozen=True)
@@ -174,7 +175,7 @@ class Settings:
     action_space: ActionSpace
     baseline: tuple[Maneuver, ...]
     fixed_card: tuple[Maneuver, ...]
-    planner_maneuvers: int = field(metadata=_rng(0, 100))
+    planner_maneuvers: int = field(metadata=value_range(0, 100))
     evaluation_grid: EvaluationGrid
     gp: GPSettings
     lift_model: LiftModelSettings

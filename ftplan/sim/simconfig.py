@@ -5,18 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ftplan.config import CONFIG_DIR, build, read_yaml
+from ftplan.config import CONFIG_DIR, build, read_yaml, value_range
 from ftplan.errors import ConfigError
 
 DEFAULT_SIM_CONFIG = CONFIG_DIR / "sim.yaml"
 
 
 def _nonneg() -> dict:
-    return {"range": (0.0, None, False)}
+    return value_range(0.0)
 
 
 def _pos() -> dict:
-    return {"range": (0.0, None, True)}
+    return value_range(0.0, open_lo=True)
 
 
 @dataclass(frozen=True)
