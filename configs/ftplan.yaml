@@ -75,6 +75,7 @@ gp:                                # Sec. IV-C
   restarts: 0                      # extra L-BFGS-B starts drawn from the priors (map-lbfgsb)
   refit: baseline                  # baseline: hyperparameters frozen at fit-baseline (paper); every_update
   refit_max_iterations: 200        # L-BFGS-B iterations of one warm-started refit (the next update goes on)
+  refit_growth: 0.0                # every_update: refit once n grew by this fraction since the last refit (0 = every update)
   mean: prior                      # prior: A-7 Morelli coefficients as given; ridge: refit to the baseline
   mean_ridge: 1.0                  # ridge: prior precision on the coefficients, relative (see belief/mean.py)
 

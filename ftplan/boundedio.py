@@ -9,6 +9,7 @@ Messages quote at most ``QUOTE_CHARS`` characters of any value (``clip``).
 
 from __future__ import annotations
 
+import copy
 import os
 import stat
 from pathlib import Path
@@ -79,9 +80,30 @@ class _NoAliasLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
 
+# The last parse of each file, keyed by its exact bytes: a sortie's cycle re-reads every card
+# and debrief at each step (O(k^2) parses over a 60-card fuel-budgeted sortie, ~13% of its
+# time, measured); reading the bytes is cheap, parsing them is not. A hit needs the same bytes,
+# so it is what parsing would give; callers get a deep copy (they may change what they read).
+_PARSED: dict[str, tuple[bytes, Any]] = {}
+_PARSED_SIZE = 1024
+
+
 def read_yaml(path: str | Path, limit: int = MAX_YAML_BYTES) -> Any:
     """Parse a YAML file through the bounds above; every problem is a one-line ConfigError."""
     data = read_bounded(path, limit)
+    where = os.path.abspath(path)
+    hit = _PARSED.get(where)
+    if hit is not None and hit[0] == data:
+        return copy.deepcopy(hit[1])
+    parsed = _parse_yaml(path, data)
+    _PARSED.pop(where, None)
+    _PARSED[where] = (data, copy.deepcopy(parsed))
+    if len(_PARSED) > _PARSED_SIZE:
+        _PARSED.pop(next(iter(_PARSED)))
+    return parsed
+
+
+def _parse_yaml(path: str | Path, data: bytes) -> Any:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -5,7 +5,10 @@ carried from card to card, transitions flown, pilot noise seeded per run) over r
 on its own ephemeral port, through the same fly -> update -> plan functions a person uses.
 Run r of every policy uses seed SEED + r, so the policies meet the same pilot noise draws;
 with several settings profiles (`--profiles paper,ftplan`) every profile flies every policy
-on the same seeds, into OUT/<profile>-<policy>-<run>/.
+on the same seeds, into OUT/<profile>-<policy>-<run>/. With several fuel budgets
+(`--fuel-budgets none,1500`: the count-limited sortie and a 1500-lb one) every budget flies every
+profile and policy on the same seeds too, into OUT/<profile>-<budget>-<policy>-<run>/ (budget
+`count` or e.g. `1500lb`).
 
 Any concurrent.futures.Executor runs the sorties: ProcessPoolExecutor by default, or e.g. a
 Dask cluster's `distributed.Client(...).get_executor()` passed as `executor=`.
@@ -17,6 +20,7 @@ import concurrent.futures as cf
 import contextlib
 import dataclasses
 import json
+import math
 import multiprocessing as mp
 import os
 import traceback
@@ -25,8 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ftplan.config import DEFAULT_PROFILE, load_settings, with_fuel_budget
-from ftplan.errors import FtplanError, SortieError
+from ftplan.config import DEFAULT_PROFILE, Settings, load_settings, with_fuel_budget
+from ftplan.errors import ConfigError, FtplanError, SortieError
 from ftplan.fileio import atomic_write_text, move_aside, read_mapping
 from ftplan.sortie import POLICIES, Phase, Sortie
 
@@ -72,6 +76,43 @@ class SortieJob:
     profile: str = DEFAULT_PROFILE
     fuel_budget_lb: float | None = None
     fuel_reserve_lb: float | None = None
+    count_limited: bool = False  # --fuel-budgets none: no budget, whatever the config says
+
+
+def parse_fuel_budgets(text: str) -> list[float | None]:
+    """--fuel-budgets: comma-separated lb, or `none` for the count-limited sortie."""
+    out: list[float | None] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if part.lower() in ("none", "count"):
+            out.append(None)
+            continue
+        try:
+            lb = float(part)
+        except ValueError:
+            lb = math.nan
+        if not (math.isfinite(lb) and lb > 0):
+            raise ConfigError(f"--fuel-budgets: {part!r}: need 'none' or a positive number of lb")
+        out.append(lb)
+    if not out:
+        raise ConfigError("--fuel-budgets: none given (e.g. none,1500)")
+    return list(dict.fromkeys(out))
+
+
+def budget_tag(budget_lb: float | None) -> str:
+    """The folder-name part of a fuel budget: `count` (count-limited) or e.g. `1500lb`."""
+    return "count" if budget_lb is None else f"{budget_lb:g}lb"
+
+
+def _job_settings(job: SortieJob) -> Settings:
+    settings = load_settings(job.config, profile=job.profile)
+    if job.planner_maneuvers is not None:
+        settings = dataclasses.replace(settings, planner_maneuvers=job.planner_maneuvers)
+    if job.count_limited:
+        fb = dataclasses.replace(settings.fuel_budget, budget_lb=None)
+        settings = dataclasses.replace(settings, fuel_budget=fb)
+    return with_fuel_budget(settings, job.fuel_budget_lb, job.fuel_reserve_lb)
 
 
 def fly_sortie(job: SortieJob) -> str:
@@ -87,11 +128,7 @@ def fly_sortie(job: SortieJob) -> str:
         move_aside(path)
         sortie = None
     if sortie is None:
-        settings = load_settings(job.config, profile=job.profile)
-        if job.planner_maneuvers is not None:
-            settings = dataclasses.replace(settings, planner_maneuvers=job.planner_maneuvers)
-        settings = with_fuel_budget(settings, job.fuel_budget_lb, job.fuel_reserve_lb)
-        sortie = Sortie.create(path, job.policy, settings, seed=job.seed, source="sim")
+        sortie = Sortie.create(path, job.policy, _job_settings(job), seed=job.seed, source="sim")
     standin = None
     while (ph := sortie.phase) is not Phase.DONE:
         if ph is Phase.FLY:
@@ -179,21 +216,32 @@ def jobs_for(
     profiles: Sequence[str] = (DEFAULT_PROFILE,),
     fuel_budget_lb: float | None = None,
     fuel_reserve_lb: float | None = None,
+    fuel_budgets: Sequence[float | None] | None = None,
 ) -> list[SortieJob]:
-    """Interleave profiles and policies (run 0 of each, then run 1, ...) so partial results stay
-    balanced."""
+    """Interleave budgets, profiles and policies (run 0 of each, then run 1, ...) so partial
+    results stay balanced. With `fuel_budgets` (several sortie kinds) each run's budgeted
+    sorties, the long ones, come first: fewer idle workers at the end."""
+    kinds: list[tuple[float | None, bool, str]] = [(fuel_budget_lb, False, "")]
+    if fuel_budgets is not None:
+        order: list[float | None] = [
+            *sorted((b for b in fuel_budgets if b is not None), reverse=True)
+        ]
+        order += [None] if None in fuel_budgets else []
+        kinds = [(b, b is None, f"{budget_tag(b)}-") for b in order]
     return [
         SortieJob(
-            str(out / f"{profile}-{policy}-{r:02d}"),
+            str(out / f"{profile}-{tag}{policy}-{r:02d}"),
             policy,
             seed + r,
             None if config is None else str(config),
             planner_maneuvers,
             profile,
-            fuel_budget_lb,
+            budget,
             fuel_reserve_lb,
+            count,
         )
         for r in range(runs)
+        for budget, count, tag in kinds
         for profile in profiles
         for policy in policies
     ]
@@ -213,13 +261,14 @@ def run_campaign(
     profiles: Sequence[str] = (DEFAULT_PROFILE,),
     fuel_budget_lb: float | None = None,
     fuel_reserve_lb: float | None = None,
+    fuel_budgets: Sequence[float | None] | None = None,
 ) -> CampaignResult:
-    """Fly runs x profiles x policies sorties into OUT/<profile>-<policy>-<run>/ and collect the
-    finished folders."""
+    """Fly runs x profiles x policies (x fuel_budgets) sorties into
+    OUT/<profile>-[<budget>-]<policy>-<run>/ and collect the finished folders."""
+    if fuel_budgets is not None and fuel_budget_lb is not None:
+        raise ConfigError("--fuel-budget and --fuel-budgets: give one of them")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    for profile in profiles:  # fail fast, in this process, on a bad config or budget
-        with_fuel_budget(load_settings(config, profile=profile), fuel_budget_lb, fuel_reserve_lb)
     jobs = jobs_for(
         out,
         policies,
@@ -230,7 +279,10 @@ def run_campaign(
         profiles,
         fuel_budget_lb,
         fuel_reserve_lb,
+        fuel_budgets,
     )
+    for job in {(j.profile, j.fuel_budget_lb, j.count_limited): j for j in jobs}.values():
+        _job_settings(job)  # fail fast, in this process, on a bad config or budget
     result = CampaignResult(out)
     own = executor is None
     with contextlib.ExitStack() as stack:

@@ -114,6 +114,10 @@ class GPSettings:
     restarts: int = field(default=0, metadata=value_range(0, 50))
     refit: str = "baseline"
     refit_max_iterations: int = field(default=200, metadata=value_range(1, 10000))
+    # every_update refits once n has grown by this fraction since the last refit (0: after
+    # every update); in between the posterior is conditioned exactly with the hyperparameters
+    # held (issue 9: a refit is O(n^3) per L-BFGS-B evaluation, a block update O(n^2 m)).
+    refit_growth: float = field(default=0.0, metadata=value_range(0.0, 10.0))
     mean: str = "prior"
     mean_ridge: float = field(default=1.0, metadata=value_range(0.0, None, open_lo=True))
 

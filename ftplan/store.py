@@ -56,7 +56,40 @@ class ModelState:
     U0: float
 
 
+# The beliefs this process saved last, by file: (inode, mtime, size) when written, and the
+# belief. A sortie's update saves model/gp.npz and its plan loads it straight back; loading
+# refactorises K (O(n^3), ~0.3 s at n = 2,500). Only a belief whose factor is what loading would
+# compute (GPBelief.fresh: fitted or refitted, not block-extended) is kept, so a cache hit gives
+# bit for bit what reading the file would; any other change to the file (a new inode, size or
+# mtime) misses. Two entries: a campaign worker flies one sortie at a time.
+_BELIEF_CACHE: dict[Path, tuple[tuple[int, int, int], GPBelief]] = {}
+_BELIEF_CACHE_SIZE = 2
+
+
+def _stat_key(path: Path) -> tuple[int, int, int] | None:
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_ino, st.st_mtime_ns, st.st_size)
+
+
+def save_belief_file(belief: GPBelief, path: Path) -> None:
+    """belief.to_npz(path), remembering the belief for load_belief (see _BELIEF_CACHE)."""
+    path = Path(path).absolute()
+    _BELIEF_CACHE.pop(path, None)
+    belief.to_npz(path)
+    key = _stat_key(path)
+    if belief.fresh and key is not None:
+        _BELIEF_CACHE[path] = (key, belief.copy())
+        while len(_BELIEF_CACHE) > _BELIEF_CACHE_SIZE:
+            _BELIEF_CACHE.pop(next(iter(_BELIEF_CACHE)))
+
+
 def load_belief(path: Path) -> GPBelief:
+    cached = _BELIEF_CACHE.get(Path(path).absolute())
+    if cached is not None and cached[0] == _stat_key(Path(path).absolute()):
+        return cached[1].copy()  # a copy: the caller may condition it further
     read_npz(path, ("x", "y", "length_scales"))  # one-line error for a missing/corrupt file
     try:
         return GPBelief.from_npz(path)
@@ -141,7 +174,7 @@ class ModelStore:
         atomic_write_yaml(self.dir / _AERO, models.to_dict())
 
     def save_belief(self, belief: GPBelief) -> None:
-        belief.to_npz(self.dir / _GP)
+        save_belief_file(belief, self.dir / _GP)
 
     def belief_file(self) -> Path:
         """Where the current belief lives (for error messages naming the file)."""

@@ -25,6 +25,11 @@ gp:
   # iterations (~7 evaluations); the next update goes on from there. bench fit at n = 1000:
   # 0.90 s and a log posterior 0.04 (of ~3150) short of the uncapped refit's 1.50 s.
   refit_max_iterations: 3
+  # Refit once n has grown 25% since the last refit (issue 9): a 1500-lb sortie flies 20-60
+  # cards and n grows from ~240 to ~2,500, so ~10 refits instead of one per card; between them
+  # the posterior is conditioned exactly with the hyperparameters held. Its cost in true RMSE and
+  # 2-sigma coverage is measured in docs/planning-experiment.md.
+  refit_growth: 0.25
 cost_model:                         # issue 8: predict what the aircraft really does and burns
   fuel_flow: power                  # flow follows thrust demand: climb at constant Mach, g
   engine_lag_s: 2.0                 # the stand-in's flow trails throttle by ~2 s (spool-up)

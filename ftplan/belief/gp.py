@@ -139,6 +139,15 @@ class GPBelief:
         k = self.kernel(self._z)
         self._chol, self.jitter_used = cholesky_with_jitter(k, self.noise_variance, self.jitter)
         self._alpha = sla.cho_solve((self._chol, True), self._resid, check_finite=False)
+        self.fresh = True  # the factor is what from_npz would compute from the saved file
+
+    def copy(self) -> GPBelief:
+        """A shallow copy: add_data and refit replace arrays, never write into them, so a copy
+        can be conditioned further without touching the original."""
+        other = object.__new__(GPBelief)
+        other.__dict__.update(self.__dict__)
+        other.fit_report = dict(self.fit_report)
+        return other
 
     @property
     def n(self) -> int:
@@ -206,6 +215,7 @@ class GPBelief:
         chol[n:, :n] = b.T
         chol[n:, n:] = c
         self._chol = chol
+        self.fresh = False  # equal to a fresh factorisation up to rounding, not bit for bit
         self._z = np.vstack([self._z, zn])
         self._resid = np.concatenate([self._resid, y - self.mean(x)])
         self._alpha = sla.cho_solve((self._chol, True), self._resid, check_finite=False)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 _SQRT5 = float(np.sqrt(5.0))
+_BLOCK_ELEMENTS = 32_768  # elementwise passes in blocks of ~256 kB (L2-resident)
 
 
 @dataclass(frozen=True)
@@ -28,15 +29,34 @@ class Matern52ARD:
 
     def _sq_dist(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         # ||a||^2 + ||b||^2 - 2 a.b on length-scaled inputs: one gemm instead of an (n, m, d) cube.
+        # In place (one n x m temporary besides the result): at n x m ~ 10^7 memory traffic, not
+        # flops, is the cost; the operations and their order are those of the plain expression.
         a = a / self.length_scales
         b = b / self.length_scales
-        d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * (a @ b.T)
+        ab = a @ b.T
+        ab *= 2.0
+        d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :]
+        d2 -= ab
         return np.maximum(d2, 0.0, out=d2)
 
     @staticmethod
     def _matern(d2: np.ndarray, s2: float) -> np.ndarray:
-        r5 = np.sqrt(5.0 * d2)
-        return s2 * (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5)
+        """s2 (1 + r5 + 5/3 d2) exp(-r5), r5 = sqrt(5 d2), computed in place over d2 in row
+        blocks that stay in cache (elementwise, so bit-identical to the one-line expression)."""
+        rows = max(1, _BLOCK_ELEMENTS // max(1, d2.shape[1]))
+        for lo in range(0, d2.shape[0], rows):
+            blk = d2[lo : lo + rows]
+            r5 = np.multiply(blk, 5.0)
+            np.sqrt(r5, out=r5)
+            e = np.negative(r5)
+            np.exp(e, out=e)
+            r5 += 1.0
+            blk *= 5.0 / 3.0
+            r5 += blk
+            r5 *= s2
+            r5 *= e
+            blk[...] = r5
+        return d2
 
     def __call__(self, a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
         """Cross-covariance matrix K(a, b), (len(a), len(b)); K(a, a) if b is None."""

@@ -129,6 +129,14 @@ def campaign(
     ] = "ftplan",
     fuel_budget: FuelBudgetOpt = None,
     fuel_reserve: FuelReserveOpt = None,
+    fuel_budgets: Annotated[
+        str | None,
+        typer.Option(
+            help="Several sortie kinds on the same seeds in one report: comma-separated fuel "
+            "budgets in lb, `none` for the count-limited sortie, e.g. none,1500.",
+            show_default=False,
+        ),
+    ] = None,
     scheduler: Annotated[
         str | None,
         typer.Option(
@@ -149,12 +157,13 @@ def campaign(
     fails alone and is reported; run the same command again to fly it from the start with its
     seed. Sorties already complete in OUT are kept, so a campaign can be resumed.
     """
-    from ftplan.campaign import parse_policies, run_campaign
+    from ftplan.campaign import parse_fuel_budgets, parse_policies, run_campaign
     from ftplan.config import parse_profiles
     from ftplan.report import build_report, write_figures
 
     pols = parse_policies(policies)
     profs = parse_profiles(profiles)
+    budgets = None if fuel_budgets is None else parse_fuel_budgets(fuel_budgets)
     t0 = time.monotonic()
     with err.status("flying sorties ...") as st:
 
@@ -184,6 +193,7 @@ def campaign(
                 profiles=profs,
                 fuel_budget_lb=fuel_budget,
                 fuel_reserve_lb=fuel_reserve,
+                fuel_budgets=budgets,
             )
     wall = time.monotonic() - t0
     for name, msg in result.failures:  # typer.echo: rich would wrap a long path mid-message

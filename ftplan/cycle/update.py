@@ -70,7 +70,7 @@ def _condition(sortie: Sortie, d: Debrief, x: np.ndarray, y: np.ndarray, method:
     belief = _ingest(sortie, previous, state.belief, x, y)
     if belief.n == n_before:
         heldout = None
-    refit = sortie.settings.gp.refit == "every_update"
+    refit = _refit_due(sortie, previous, belief.n)
     if refit:
         belief = belief.refit(sortie.settings)
     calibration = belief_calibration(belief, state.grid, state.weights, state.true_cm)
@@ -98,6 +98,19 @@ def _condition(sortie: Sortie, d: Debrief, x: np.ndarray, y: np.ndarray, method:
         refit=refit,
         true_rmse_all=rmse_all,
     )
+
+
+def _refit_due(sortie: Sortie, previous: list[Debrief], n: int) -> bool:
+    """gp.refit every_update: refit now, or (gp.refit_growth > 0) once n has grown by that
+    fraction since the last refit (or fit-baseline)."""
+    gp = sortie.settings.gp
+    if gp.refit != "every_update":
+        return False
+    if gp.refit_growth <= 0:
+        return True
+    last = next((p.n_train for p in reversed(previous) if p.refit and p.n_train), None)
+    n_last = int(last) if last is not None else int(sortie.model.fit_record()["n_train"])
+    return n >= (1.0 + gp.refit_growth) * n_last
 
 
 def _ingest(

@@ -1,0 +1,133 @@
+"""What makes long fuel-budgeted sorties fast (issue 9) changes no number: the in-place kernel,
+the block Cholesky update, the model store's belief cache, the YAML parse cache; plus the refit
+cadence (gp.refit_growth) and the campaign's several fuel budgets."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from ftplan.belief.gp import GPBelief
+from ftplan.belief.kernel import Matern52ARD
+from ftplan.boundedio import read_yaml
+from ftplan.campaign import budget_tag, jobs_for, parse_fuel_budgets
+from ftplan.cycle.update import _refit_due
+from ftplan.errors import ConfigError
+from ftplan.store import load_belief, save_belief_file
+
+LS = np.array([0.3, 0.5, 0.4, 2.0, 0.25, 2.0, 0.2, 0.6])
+
+
+def _data(n: int, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    x = rng.random((n, 8))
+    return x, np.sin(3 * x[:, 6]) * x[:, 0] + rng.normal(0, 0.01, n)
+
+
+def test_kernel_in_place_blocks_equal_the_plain_formula() -> None:
+    # oracle: pairwise distances by broadcasting (no gemm), R&W eq. 4.17; more rows than one block
+    rng = np.random.default_rng(1)
+    a, b = rng.random((700, 8)), rng.random((90, 8))
+    k = Matern52ARD(LS, 0.7)
+    r = np.sqrt((((a[:, None, :] - b[None, :, :]) / LS) ** 2).sum(-1))
+    ref = 0.7 * (1 + np.sqrt(5) * r + 5 / 3 * r**2) * np.exp(-np.sqrt(5) * r)
+    np.testing.assert_allclose(k(a, b), ref, rtol=0, atol=1e-13)
+    # and bit for bit the one-line expression the kernel used before (same operations, order)
+    d2 = k._sq_dist(a, b)
+    r5 = np.sqrt(5.0 * d2)
+    np.testing.assert_array_equal(k(a, b), 0.7 * (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5))
+
+
+def test_block_cholesky_updates_equal_a_fresh_factorisation(settings) -> None:
+    x, y = _data(600)
+    belief = GPBelief.from_settings(x[:200], y[:200], settings, LS, 0.7)
+    for lo in range(200, 600, 80):  # five maneuvers' worth, one block each
+        belief.add_data(x[lo : lo + 80], y[lo : lo + 80])
+    assert not belief.fresh
+    k = belief.kernel(belief.train_scaled)
+    fresh = sla.cholesky(k + belief.observation_variance * np.eye(600), lower=True)
+    np.testing.assert_allclose(belief.cholesky, fresh, rtol=0, atol=1e-10)
+
+
+def test_store_belief_cache_gives_what_reading_the_file_gives(settings, tmp_path) -> None:
+    x, y = _data(150)
+    path = tmp_path / "gp.npz"
+    belief = GPBelief.from_settings(x, y, settings, LS, 0.7)
+    save_belief_file(belief, path)
+    hit = load_belief(path)
+    assert hit is not belief  # a copy: conditioning it must not change what is cached
+    read = GPBelief.from_npz(path)
+    grid = _data(40, seed=9)[0]
+    for a, b in zip(hit.predict(grid), read.predict(grid), strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(hit.cholesky, read.cholesky)
+    hit.add_data(*_data(20, seed=5))
+    assert load_belief(path).n == 150
+    # a block-extended belief is not cached (its factor is not bit for bit the fresh one) ...
+    save_belief_file(hit, path)
+    assert load_belief(path).fresh
+    # ... and a file changed behind the cache's back is read again
+    GPBelief.from_settings(x[:50], y[:50], settings, LS, 0.7).to_npz(path)
+    assert load_belief(path).n == 50
+
+
+def test_yaml_cache_is_exact_and_returns_copies(tmp_path) -> None:
+    p = tmp_path / "card.yaml"
+    p.write_text("mach: 0.5\nlist: [1, 2]\n")
+    first = read_yaml(p)
+    first["list"].append(3)  # a caller changing what it read does not change the next read
+    assert read_yaml(p) == {"mach": 0.5, "list": [1, 2]}
+    p.write_text("mach: 0.6\nlist: [1, 2]\n")  # same size, same inode, maybe the same mtime
+    assert read_yaml(p)["mach"] == 0.6
+
+
+def _debrief(n: int, refit: bool) -> SimpleNamespace:
+    return SimpleNamespace(n_train=n, refit=refit)  # the two fields _refit_due reads
+
+
+class _Sortie:
+    def __init__(self, settings, n_fit: int) -> None:
+        self.settings = settings
+        self.model = type("M", (), {"fit_record": staticmethod(lambda: {"n_train": n_fit})})()
+
+
+def test_refit_growth_refits_once_n_grew_by_the_fraction(ftplan_settings, settings) -> None:
+    every = _Sortie(ftplan_settings, 200)
+    gp = dataclasses.replace(ftplan_settings.gp, refit_growth=0.0)
+    every.settings = dataclasses.replace(ftplan_settings, gp=gp)
+    assert _refit_due(every, [], 201)  # growth 0: every update (before issue 9)
+    s = _Sortie(ftplan_settings, 200)
+    assert s.settings.gp.refit_growth == 0.25  # the ftplan profile
+    assert not _refit_due(s, [], 249)  # since fit-baseline's 200
+    assert _refit_due(s, [], 250)
+    history = [_debrief(250, True), _debrief(290, False)]
+    assert not _refit_due(s, history, 312)  # since the refit at 250
+    assert _refit_due(s, history, 313)
+    assert not _refit_due(_Sortie(settings, 200), [], 10_000)  # paper: never after the baseline
+
+
+def test_several_fuel_budgets_fly_the_same_seeds_into_named_folders(tmp_path) -> None:
+    assert parse_fuel_budgets("none, 1500,none") == [None, 1500.0]
+    for bad in ("", "0", "-5", "lots", "nan"):
+        with pytest.raises(ConfigError, match="--fuel-budgets"):
+            parse_fuel_budgets(bad)
+    assert budget_tag(None) == "count" and budget_tag(1500.0) == "1500lb"
+    jobs = jobs_for(tmp_path, ["greedy", "fixed"], 2, 7, None, None, ("ftplan",),
+                    fuel_budgets=[None, 800.0, 1500.0])  # fmt: skip
+    names = [Path(j.path).name for j in jobs]
+    # per run: the budgeted (long) sorties first, largest first, then the count-limited one
+    assert names[:6] == [
+        "ftplan-1500lb-greedy-00", "ftplan-1500lb-fixed-00", "ftplan-800lb-greedy-00",
+        "ftplan-800lb-fixed-00", "ftplan-count-greedy-00", "ftplan-count-fixed-00",
+    ]  # fmt: skip
+    assert {j.seed for j in jobs[:6]} == {7} and {j.seed for j in jobs[6:]} == {8}
+    count = [j for j in jobs if "count" in j.path]
+    assert all(j.count_limited and j.fuel_budget_lb is None for j in count)
+    # without --fuel-budgets the folders keep their names
+    plain = jobs_for(tmp_path, ["greedy"], 1, 0, None, None, ("paper",))
+    assert Path(plain[0].path).name == "paper-greedy-00" and not plain[0].count_limited
