@@ -67,7 +67,7 @@ gp:                                # Sec. IV-C
   # ftplan knobs below hold the paper's behaviour here; configs/profiles/ftplan.yaml changes them.
   scaling: data                    # data: min-max of the baseline (Sec. IV-C); envelope: aircraft envelope ranges
   fit_noise: false                 # false: sigma_n^2 held at noise_variance; true: fitted by either optimizer
-  noise_variance_floor: 1.0e-6     # lower bound on a fitted sigma_n^2
+  noise_variance_floor: 1.0e-6     # lower bound on a fitted sigma_n^2 (either optimizer)
   length_scale_prior: none         # none | dim_scaled_lognormal (Hvarfner et al. 2024, BoTorch default)
   length_scale_prior_overrides: {} # input -> [median length scale (scaled units), sd of its log]
   signal_variance_prior_sd: null   # sd of log s2 around log var(y - m(X)); null = no prior

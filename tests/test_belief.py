@@ -306,3 +306,25 @@ def test_refit_cap_limits_the_work_not_the_direction(ftplan_settings, data) -> N
     assert capped.fit_report["log_posterior"] <= full.fit_report["log_posterior"] + 1e-9
     held = GPBelief.fit(x, y, full_settings, start=start)  # deterministic
     assert held.fit_report["log_posterior"] == full.fit_report["log_posterior"]
+
+
+def test_nelder_mead_noise_fit_stops_at_the_configured_floor(settings) -> None:
+    """Both optimizers bound a fitted sigma_n^2 by gp.noise_variance_floor: noise-free data
+    would otherwise drive Nelder-Mead's sigma_n^2 far below it (T-38: 2.7e-7 under 1e-6)."""
+    from ftplan.belief.fitting import fit_hyperparameters
+
+    rng = np.random.default_rng(3)
+    x = _states(rng, 80)
+    y = 0.02 * np.sin(3 * x[:, 6]) + 0.01 * x[:, 0]  # smooth, no noise at all
+    z = InputScaling.from_data(x).transform(x)
+    resid = y - y.mean()
+    def fitted_noise(floor: float) -> float:
+        gp = dataclasses.replace(
+            settings.gp, optimizer="nelder-mead", fit_noise=True, noise_variance_floor=floor,
+            max_iterations=400,
+        )  # fmt: skip
+        return fit_hyperparameters(z, resid, gp, None)[2]
+
+    free = fitted_noise(1e-10)
+    assert free < 1e-5  # the data want less noise than the floor below allows ...
+    assert fitted_noise(1e-5) == pytest.approx(1e-5, rel=0.02)  # ... so it binds

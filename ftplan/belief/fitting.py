@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from ftplan.config import GPSettings
 
 _SIGNAL_VARIANCE_BOUNDS = (1e-8, 1e4)
-_NOISE_VARIANCE_BOUNDS = (1e-10, 1.0)
+_NOISE_VARIANCE_MAX = 1.0
 
 
 def fit_subset(n: int, max_points: int) -> np.ndarray:
@@ -78,8 +78,11 @@ def _fit_nelder_mead(
         theta0.append(np.log(s2_0))
         bounds.append(tuple(np.log(_SIGNAL_VARIANCE_BOUNDS)))
     if gp.fit_noise:  # last coordinate: log sigma_n^2 (real data, e.g. T-38)
-        theta0.append(np.log(gp.noise_variance))
-        bounds.append(tuple(np.log(_NOISE_VARIANCE_BOUNDS)))
+        # The same floor as the MAP path: a fitted sigma_n^2 below it makes the posterior
+        # overconfident where the data are thin (T-38 event 2 went to 2.7e-7).
+        noise_lo, noise_hi = np.log(gp.noise_variance_floor), np.log(_NOISE_VARIANCE_MAX)
+        theta0.append(float(np.clip(np.log(gp.noise_variance), noise_lo, noise_hi)))
+        bounds.append((noise_lo, noise_hi))
 
     def noise(theta: np.ndarray) -> float:
         return float(np.exp(theta[-1])) if gp.fit_noise else gp.noise_variance
