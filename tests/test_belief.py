@@ -318,6 +318,7 @@ def test_nelder_mead_noise_fit_stops_at_the_configured_floor(settings) -> None:
     y = 0.02 * np.sin(3 * x[:, 6]) + 0.01 * x[:, 0]  # smooth, no noise at all
     z = InputScaling.from_data(x).transform(x)
     resid = y - y.mean()
+
     def fitted_noise(floor: float) -> float:
         gp = dataclasses.replace(
             settings.gp, optimizer="nelder-mead", fit_noise=True, noise_variance_floor=floor,
