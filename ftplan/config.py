@@ -80,6 +80,7 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "load_settings",
     "parse_profiles",
     "profile_names",
+    "profile_overlay",
     "profile_path",
     "read_yaml",
     "value_range",
@@ -141,6 +142,18 @@ def _check_overlay_keys(tp: Any, overlay: Any, where: str, file: str) -> None:
         _check_overlay_keys(hints[k], v, f"{where}.{k}" if where else k, file)
 
 
+def profile_overlay(name: str) -> dict[str, Any]:
+    """configs/profiles/<name>.yaml as a checked overlay, with `profile: name` in it."""
+    ppath = profile_path(name)
+    overlay = read_yaml(ppath)
+    if overlay is None:  # an empty overlay (the paper profile) changes nothing
+        overlay = {}
+    if not isinstance(overlay, dict):
+        raise ConfigError(f"{ppath}: expected a mapping at top level")
+    _check_overlay_keys(Settings, overlay, "", str(ppath))
+    return {**overlay, "profile": name}
+
+
 def load_settings(
     path: str | Path | None = None,
     profile: str | None = None,
@@ -181,16 +194,8 @@ def load_settings(
                 raise
     data.pop("source", None)
     if profile is not None:
-        ppath = profile_path(profile)
-        overlay = read_yaml(ppath)
-        if overlay is None:  # an empty overlay (the paper profile) changes nothing
-            overlay = {}
-        if not isinstance(overlay, dict):
-            raise ConfigError(f"{ppath}: expected a mapping at top level")
-        _check_overlay_keys(Settings, overlay, "", str(ppath))
-        data = deep_merge(data, overlay)
-        data["profile"] = profile
-        label = f"{path} + {ppath}"  # a bad merged value may come from either file
+        data = deep_merge(data, profile_overlay(profile))
+        label = f"{path} + {profile_path(profile)}"  # a bad merged value may be from either
     settings: Settings = build(Settings, data, label)
     _check_semantics(settings, label)
     return dataclasses.replace(settings, source=str(path))

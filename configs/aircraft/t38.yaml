@@ -17,6 +17,18 @@ load_limits_g:                # T-38A symmetric flight limits (flight manual, cl
 # ftplan: not in the data source. The rollercoasters used -6.6..0 deg; the T-38A stabilator
 # travels further (order of +-15 deg); ftplan only uses this to clip synthesized trim.
 stabilator_limit_rad: 0.26
+# GP input scaling for `gp.scaling: envelope` (the ftplan profile; `ftplan import --profile
+# ftplan`): fixed ranges from the aircraft, not from the data. ftplan: chosen to contain the
+# five rollercoasters (M0.44-0.87, 9,000-31,000 ft) with margin; rates as the F-16's.
+envelope:
+  mach: [0.4, 0.95]
+  altitude_ft: [5000.0, 35000.0]
+  qbar_psf: [100.0, 900.0]
+  p_rads: [-0.5, 0.5]
+  q_rads: [-0.35, 0.35]
+  r_rads: [-0.5, 0.5]
+  alpha_rad: [-0.1, 0.3]
+  de_rad: [-0.26, 0.26]       # = stabilator_limit_rad
 limits:                       # card validation envelope (ftplan/limits.py, issue 10)
   nz_max_g: 7.33
   nz_min_g: -3.0

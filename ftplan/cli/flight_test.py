@@ -34,6 +34,13 @@ def import_(
     config: Annotated[
         Path | None, typer.Option(help="Base settings (default: configs/ftplan.yaml).")
     ] = None,
+    profile: Annotated[
+        str | None,
+        typer.Option(
+            help="Settings profile from configs/profiles/ under the map's settings "
+            "(default: none, the base file and the map as validated in docs/t38-validation.md)."
+        ),
+    ] = None,
     json_out: JsonFlag = False,
 ) -> None:
     """Import recorded flight-test events into a new sortie folder, one maneuver per event.
@@ -47,8 +54,9 @@ def import_(
     if wanted is not None and not wanted:
         raise SortieError("--events: give at least one event tag, e.g. --events 2,7")
     summary = import_flight_test(
-        csv_file, sortie_dir, map_file, wanted, policy=policy, seed=seed, config=config
-    )
+        csv_file, sortie_dir, map_file, wanted, policy=policy, seed=seed, config=config,
+        profile=profile,
+    )  # fmt: skip
     if json_out:
         _print_json(summary)
         return

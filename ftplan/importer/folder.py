@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ftplan.config import deep_merge, load_settings
+from ftplan.config import deep_merge, load_settings, profile_overlay
 from ftplan.debrief import flight_quality
 from ftplan.errors import ConfigError, SortieError
 from ftplan.fileio import atomic_write_yaml, now_iso
@@ -107,13 +107,18 @@ def import_flight_test(
     policy: str = "mcts",
     seed: int = 0,
     config: str | Path | None = None,
+    profile: str | None = None,
 ) -> ImportSummary:
-    """Import the events of a flight-test CSV into a new sortie folder out_dir."""
+    """Import the events of a flight-test CSV into a new sortie folder out_dir.
+
+    Settings: the base file, then the profile overlay (if any), then the map's own `settings:`
+    block (aircraft-specific, so it wins), then the events as the baseline."""
     csv_path, out = Path(csv_path), Path(out_dir)
     imap: ImportMap = load_import_map(map_path)
     evs = read_events(csv_path, imap, events)
     maneuvers = [flown_maneuver(e) for e in evs]
-    overrides = deep_merge(imap.settings, {"baseline": [m.to_dict() for m in maneuvers]})
+    overrides = deep_merge(profile_overlay(profile) if profile else {}, imap.settings)
+    overrides = deep_merge(overrides, {"baseline": [m.to_dict() for m in maneuvers]})
     try:
         settings = load_settings(config, overrides=overrides)
     except ConfigError as e:
