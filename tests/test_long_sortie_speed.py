@@ -131,3 +131,16 @@ def test_several_fuel_budgets_fly_the_same_seeds_into_named_folders(tmp_path) ->
     # without --fuel-budgets the folders keep their names
     plain = jobs_for(tmp_path, ["greedy"], 1, 0, None, None, ("paper",))
     assert Path(plain[0].path).name == "paper-greedy-00" and not plain[0].count_limited
+
+
+def test_campaign_refuses_both_budget_options_in_one_line(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from ftplan.cli import app
+
+    args = ["campaign", str(tmp_path / "c"), "--fuel-budget", "800", "--fuel-budgets", "none"]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code != 0 and "give one of them" in r.output
+    assert "Traceback" not in r.output and not (tmp_path / "c").exists()
+    r = CliRunner().invoke(app, ["campaign", str(tmp_path / "d"), "--fuel-budgets", "x"])
+    assert r.exit_code != 0 and "--fuel-budgets: 'x'" in r.output
