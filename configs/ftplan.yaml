@@ -39,6 +39,12 @@ fixed_card:                        # Table I, flown in order
   - {mach: 1.0, gdot_up: 1.5, gdot_down: -1.5, g_peak: 3.0, g_min: -0.5}
   - {mach: 0.5, gdot_up: 1.5, gdot_down: -1.5, g_peak: 4.0, g_min: -0.5}
 
+# ftplan (issue 8): prune the candidates the aircraft is predicted unable to fly as written (the
+# aircraft's pitch_authority with the fitted lift model and elevator schedule, and its limits).
+feasibility:
+  prune: false                     # paper: every action-space card is a candidate
+  tolerance_g: 0.0                 # g a card may ask beyond what full stick is predicted to hold
+
 planner_maneuvers: 7               # Sec. IV-A: seven planner-selected follow-up maneuvers
 
 fuel_budget:                       # ftplan: fly planner cards until a fuel budget is spent

@@ -28,6 +28,7 @@ from ftplan.settings import (
     CostModelSettings,
     Envelope,
     EvaluationGrid,
+    FeasibilitySettings,
     Flight,
     FuelBudget,
     GPSettings,
@@ -38,6 +39,7 @@ from ftplan.settings import (
     LookaheadSettings,
     MCTSSettings,
     MeanCoefficients,
+    PitchAuthority,
     Prune,
     RewardSettings,
     Settings,
@@ -61,6 +63,7 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "CostModelSettings",
     "Envelope",
     "EvaluationGrid",
+    "FeasibilitySettings",
     "Flight",
     "FuelBudget",
     "GPSettings",
@@ -71,6 +74,7 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "LookaheadSettings",
     "MCTSSettings",
     "MeanCoefficients",
+    "PitchAuthority",
     "Prune",
     "RewardSettings",
     "Settings",
@@ -213,6 +217,20 @@ def with_fuel_budget(
     return dataclasses.replace(settings, fuel_budget=fb)
 
 
+def _check_pitch_authority(pa: PitchAuthority | None, file: str) -> None:
+    if pa is None:
+        return
+    where = f"{file}: aircraft.pitch_authority"
+    aft, fwd = pa.stick_limits
+    if not aft < 0 < fwd:
+        raise ConfigError(f"{where}.stick_limits: need [full aft < 0, full forward > 0]")
+    a, g = pa.stick_gain_alpha_rad, pa.stick_gain
+    if len(a) < 2 or len(a) != len(g) or any(x >= y for x, y in zip(a, a[1:], strict=False)):
+        raise ConfigError(f"{where}: stick_gain_alpha_rad must rise, one stick_gain per point")
+    if min(g) < 0:
+        raise ConfigError(f"{where}.stick_gain: must be >= 0")
+
+
 def _check_semantics(s: Settings, file: str) -> None:
     r = s.reward
     if r.mach_max <= r.mach_min:
@@ -271,6 +289,9 @@ def _check_semantics(s: Settings, file: str) -> None:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
+    _check_pitch_authority(s.aircraft.pitch_authority, file)
+    if s.feasibility.prune and s.aircraft.pitch_authority is None:
+        raise ConfigError(f"{file}: feasibility.prune: needs the aircraft's pitch_authority")
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights

@@ -155,6 +155,17 @@ class CostModelSettings:
 
 
 @dataclass(frozen=True)
+class FeasibilitySettings:
+    """ftplan (issue 8): prune the candidates the aircraft is predicted unable to fly as written
+    (ftplan/planners/feasibility.py). prune false = the paper: every action-space card is a
+    candidate. tolerance_g: how far a card's g_peak (g_min) may go beyond the load factor the
+    pitch authority is predicted to hold before the card is pruned."""
+
+    prune: bool = False
+    tolerance_g: float = field(default=0.0, metadata=value_range(0.0, 2.0))
+
+
+@dataclass(frozen=True)
 class MCTSSettings:
     """UCB1 MCTS (Sec. III): a* = argmax Q(s,a) + c sqrt(ln N(s) / N(s,a)); depth d, discount gamma,
     m = simulations_per_action * |A| simulations per planning call, leaf value at the horizon."""
@@ -243,6 +254,23 @@ class Envelope:
 
 
 @dataclass(frozen=True)
+class PitchAuthority:
+    """The pitch flight-control law as documented for the aircraft (aircraft YAML
+    `pitch_authority:`; ftplan/aero/authority.py): with u = stick * gain(alpha),
+        de / de_max = u + alpha_gain * alpha + loop_gain * (u + pitch_rate_gain * q
+                      - load_gain * (n - 1)),
+    clipped to +-1. A direct stick-to-stabilator aircraft has all gains 0 and gain 1."""
+
+    stick_limits: tuple[float, float]  # (full aft, full forward); aft is negative
+    stick_gain_alpha_rad: tuple[float, ...]  # breakpoints of the stick's gain vs alpha
+    stick_gain: tuple[float, ...]
+    alpha_gain: float = 0.0  # per rad of alpha (nose down)
+    loop_gain: float = 0.0  # proportional gain of the pitch loop
+    pitch_rate_gain: float = 0.0  # per rad/s
+    load_gain: float = 0.0  # per g above 1
+
+
+@dataclass(frozen=True)
 class Aircraft:
     name: str
     wing_area_ft2: float = field(metadata=value_range(0.0, None, open_lo=True))
@@ -258,6 +286,8 @@ class Aircraft:
     # None only in sortie snapshots written before limits existed
     limits: AircraftLimits | None = None
     envelope: Envelope | None = None
+    # the pitch control law, for predicting which cards the stick cannot fly (None: unknown)
+    pitch_authority: PitchAuthority | None = None
 
 
 @dataclass(frozen=True)
@@ -291,6 +321,7 @@ class Settings:
     lookahead: LookaheadSettings = LookaheadSettings()
     fuel_budget: FuelBudget = FuelBudget()
     cost_model: CostModelSettings = field(default_factory=CostModelSettings)
+    feasibility: FeasibilitySettings = FeasibilitySettings()
     source: str = ""  # path of the file these settings came from
 
     def to_dict(self) -> dict[str, Any]:

@@ -92,8 +92,12 @@ def test_ftplan_profile_overlays_the_base(settings, ftplan_settings):
     assert b["profile"] == "ftplan"
     assert b["gp"]["optimizer"] == "map-lbfgsb" and b["gp"]["scaling"] == "envelope"
     # deep merge: keys the overlay leaves alone keep the base's values, in the same block too
-    assert b["gp"]["kernel"] == a["gp"]["kernel"] and b["action_space"] == a["action_space"]
+    assert b["gp"]["kernel"] == a["gp"]["kernel"]
+    assert {**b["action_space"], "prune": None} == {**a["action_space"], "prune": None}
     assert a["gp"]["optimizer"] == "nelder-mead" and a["gp"]["refit"] == "baseline"
+    # the paper's hand-pruned M0.5 / 4 g is left to the feasibility model in ftplan
+    assert a["action_space"]["prune"] and not b["action_space"]["prune"]
+    assert b["feasibility"]["prune"] and not a["feasibility"]["prune"]
 
 
 def test_profile_snapshot_keeps_its_profile(tmp_path, ftplan_settings):

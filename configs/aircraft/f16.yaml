@@ -25,6 +25,19 @@ envelope:
   r_rads: [-0.5, 0.5]
   alpha_rad: [-0.25, 0.35]
   de_rad: [-0.436, 0.436]           # the stabilator limit
+# The pitch flight-control law shipped with the model (JSBSim aircraft/f16/f16.xml, channel
+# "Pitch"), read off the file, not flown: ftplan/aero/authority.py inverts it for the stick a
+# steady pull-up needs. The stick acts through a gain that falls with alpha, the FCS adds
+# alpha feedback nose down, and its g-load PID adds kp times (stick term + pitch rate - g); the
+# PID's integrator is frozen in flight (facts.md section 3), so only kp acts.
+pitch_authority:
+  stick_limits: [-1.0, 0.44]          # fcs/elevator-cmd-limiter clip (full aft, full forward)
+  stick_gain_alpha_rad: [-0.5236, -0.5, 0.0, 0.5, 0.5236]  # fcs/elevator-scheduler table
+  stick_gain: [0.0, 0.11, 1.0, 0.11, 0.0]
+  alpha_gain: 1.0472                  # fcs/alpha-limiter-norm gain (per rad of alpha)
+  loop_gain: 0.3                      # fcs/g-load-pid kp
+  pitch_rate_gain: 6.2                # fcs/pitch-rate-norm gain (per rad/s)
+  load_gain: 0.02                     # fcs/g-load-norm gain (per g)
 limits:                     # ftplan/limits.py: cards outside these are refused at every command
   nz_max_g: 9.0             # = load_limits_g
   nz_min_g: -3.0

@@ -33,6 +33,12 @@ cost_model:                         # issue 8: predict what the aircraft really 
   lift: mach_linear                 # stand-in lift slope 3.9/rad at M0.5-0.8, 4.4 at M1.0
   synthesis: climb                  # the pull-up climbs 300-8,000 ft; de follows the g
   refit: true                       # every flown card sharpens the cost models
+feasibility:                        # issue 8: which cards the aircraft cannot fly as written
+  prune: true                       # pitch authority from the documented control law + fitted models
+action_space:
+  # the paper's hand-pruned M0.5 / 4 g (Sec. IV-D) is left to the feasibility model, which
+  # prunes it from the flown data (full aft stick holds ~3.1 g at M0.5) and says why
+  prune: []
 
 # --- planning (issue 9; docs/planning-experiment.md has the sweep and the campaign)
 reward:

@@ -357,7 +357,8 @@ def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
         out.print(f"next: [b]{sortie.next_command()}[/]")
         return
     if json_out:
-        _print_json(card.to_dict())
+        pruned = (sortie.model.rationale(card.index) or {}).get("pruned")
+        _print_json({**card.to_dict(), **({"pruned": pruned} if pruned else {})})
         return
     _print_card(card)
     out.print(f"next: [b]{sortie.next_command()}[/]")

@@ -30,6 +30,7 @@ from ftplan.planners import (
     make_planner,
 )
 from ftplan.planners.base import ProgressFn
+from ftplan.planners.feasibility import assess, pruned_candidates
 from ftplan.planners.rationale import RepeatNote
 from ftplan.sortie import Card, Phase, Sortie
 
@@ -90,6 +91,12 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
         )
     else:
         trans = costs.root
+    pruned = None
+    if settings.feasibility.prune:  # cards the aircraft cannot fly as written, and why
+        pruned = pruned_candidates(cands, state.models, settings, weight)
+        if len(pruned) == len(cands) and sortie.policy != "fixed":
+            first = next(iter(pruned.values()))
+            raise SortieError(f"plan: the aircraft cannot fly any candidate (e.g. {first})")
     planner = make_planner(sortie.policy, settings, seed=sortie.seed * 1000 + index)
     budget = fuel_budget_state(sortie)
     left = None if budget is None else budget.left_lb
@@ -103,10 +110,17 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
             cands,
             progress,
             transitions=costs,
+            pruned=pruned,
         )
     except NoFeasibleActionError as e:
-        assert budget is not None  # only a budget makes a candidate infeasible
-        cheapest = float(min(c.base_fuel_lb + t for c, t in zip(cands, trans, strict=True)))
+        assert budget is not None  # with nothing pruned everywhere, only a budget ends the plan
+        cheapest = float(
+            min(
+                c.base_fuel_lb + t
+                for i, (c, t) in enumerate(zip(cands, trans, strict=True))
+                if i not in (pruned or {})
+            )
+        )
         end_by_budget(sortie, budget, cheapest, str(e))
         return None
     wall = time.perf_counter() - t0
@@ -130,6 +144,11 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
             else float(alone.root[0])
         )
         chosen_fuel = chosen.base_fuel_lb + chosen_trans
+        if settings.feasibility.prune:  # the fixed card flies it all the same, warned
+            verdict = assess(chosen, state.models, settings, weight)
+            if not verdict.ok:
+                why = dataclasses.replace(why, warning="; ".join(verdict.reasons))
+                rationale = {**rationale, **why.to_dict()}
     else:
         chosen = cands[result.index]
         chosen_fuel = chosen.base_fuel_lb + trans[result.index]

@@ -13,14 +13,16 @@ puts fuel on the information term's scale (f~_base = median candidate base fuel,
 so lambda_fuel = 1 trades a median card's fuel against a median card's information.
 
 An action whose fuel exceeds the planner's remaining budget (PlanningState.budget_lb, fuel-
-budgeted sorties) is infeasible: its reward is -inf and searches never take it.
+budgeted sorties) is infeasible: its reward is -inf and searches never take it. So is a pruned
+action (`pruned`: index -> why the aircraft cannot fly it, planners.feasibility); the medians
+J~_acq and f~_base are then taken over the candidates that are not pruned.
 """
 
 from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -29,7 +31,7 @@ import numpy as np
 from ftplan.acquisition import j_acq, weighted_uncertainty, wivr
 from ftplan.errors import FtplanError
 from ftplan.maneuvers import Candidate, Maneuver, kt_per_mach, transition_fuel
-from ftplan.planners.rationale import CandidateScore, PlanningState, Rationale
+from ftplan.planners.rationale import CandidateScore, PlanningState, Pruned, Rationale
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -89,6 +91,7 @@ class SearchProblem:
         flow: np.ndarray,
         settings: SearchSettings,
         transitions: TransitionCosts | None = None,
+        pruned: Mapping[int, str] | None = None,
     ) -> None:
         self.dvar = np.asarray(dvar, float)
         self.var_root = np.asarray(var_root, float)
@@ -103,14 +106,23 @@ class SearchProblem:
         for name in ("base_fuel", "action_mach", "flow"):
             if getattr(self, name).shape != (a,):
                 raise ValueError(f"{name} must have one entry per candidate ({a})")
+        self.pruned = dict(pruned or {})
+        if any(not 0 <= i < a for i in self.pruned):
+            raise ValueError("pruned: candidate index out of range")
+        # None: nothing pruned (the paper's search, bit for bit)
+        self.feasible = None
+        if self.pruned:
+            self.feasible = np.ones(a, dtype=bool)
+            self.feasible[list(self.pruned)] = False
+        kept = slice(None) if self.feasible is None else self.feasible
         r = settings.reward
         self.reward_settings = r
         self._kt_per_mach = kt_per_mach(settings.reference_altitude_ft)
         self.jacq_root = self.j_acq(self.var_root)
-        med = float(np.median(self.jacq_root))
+        med = float(np.median(self.jacq_root[kept])) if np.any(kept) else 0.0
         # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
         self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
-        fmed = float(np.median(self.base_fuel))
+        fmed = float(np.median(self.base_fuel[kept])) if np.any(kept) else 0.0
         self.fuel_median = fmed if fmed > 0 else 1.0  # J_fuel's scale with fuel_scale: median
 
     @classmethod
@@ -122,6 +134,7 @@ class SearchProblem:
         candidates: Sequence[Candidate],
         settings: SearchSettings,
         transitions: TransitionCosts | None = None,
+        pruned: Mapping[int, str] | None = None,
     ) -> SearchProblem:
         dvar, var = wivr(belief, [c.states for c in candidates], grid)
         return cls(
@@ -133,6 +146,7 @@ class SearchProblem:
             np.array([c.fuel_flow_pps for c in candidates]),
             settings,
             transitions,
+            pruned,
         )
 
     @property
@@ -199,6 +213,8 @@ class SearchProblem:
         total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
         if budget_lb is not None:
             total = np.where(fuel_cost <= np.asarray(budget_lb, float)[:, None], total, -np.inf)
+        if self.feasible is not None:  # the aircraft cannot fly it: like over the budget
+            total = np.where(self.feasible[None, :], total, -np.inf)
         return {
             "j_acq": acq,
             "acq_norm": acq_norm,
@@ -246,11 +262,14 @@ class Planner(ABC):
         candidates: Sequence[Candidate],
         progress: ProgressFn | None = None,
         transitions: TransitionCosts | None = None,
+        pruned: Mapping[int, str] | None = None,
     ) -> PlanResult:
+        """`pruned`: candidate index -> why the aircraft cannot fly it (never chosen, except by
+        the fixed card, whose rationale then warns)."""
         t0 = time.perf_counter()
         report_progress(progress, 0, self.budget(len(candidates)))  # wIVR runs first
         problem = SearchProblem.from_belief(
-            belief, grid, weights, candidates, self.search_settings, transitions
+            belief, grid, weights, candidates, self.search_settings, transitions, pruned
         )
         t_acq = time.perf_counter() - t0
         result = self.choose(problem, state, candidates, progress)
@@ -317,6 +336,9 @@ class Planner(ABC):
             runner_up=next((rows[i].id for i in order if i != chosen), None),
             candidates=rows,
             ranking=tuple(rows[i].id for i in order),
+            pruned=tuple(
+                Pruned(candidates[i].maneuver.id, why) for i, why in sorted(problem.pruned.items())
+            ),
         )
 
     def root_terms(self, problem: SearchProblem, state: PlanningState) -> dict[str, np.ndarray]:

@@ -73,6 +73,7 @@ class FixedPlanner(Planner):
             self.rationale(problem, state, candidates, index),
             card_maneuver=maneuver.id,
             best=maneuver.id,
+            warning=None if index is None else problem.pruned.get(index),  # flown all the same
         )
         report_progress(progress, 1, 1)
         return PlanResult(index, maneuver, rationale)

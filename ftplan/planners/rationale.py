@@ -44,6 +44,14 @@ class CandidateScore:
 
 
 @dataclass(frozen=True)
+class Pruned:
+    """A candidate the aircraft is predicted unable to fly as written (planners.feasibility)."""
+
+    id: str
+    reason: str
+
+
+@dataclass(frozen=True)
 class LookaheadTrace:
     """What the exact lookahead valued: its depth and beam, how many sequences, and the best
     continuation after the chosen card."""
@@ -96,6 +104,8 @@ class Rationale:
     ranking: tuple[str, ...] = ()  # candidate ids in the policy's order, best first
     lookahead: LookaheadTrace | None = None  # lookahead: depth, beam, what it valued
     repeat: RepeatNote | None = None  # the cycle: why a card already flown was chosen again
+    pruned: tuple[Pruned, ...] = ()  # candidates the aircraft cannot fly as written, and why
+    warning: str | None = None  # fixed: its card is predicted infeasible (flown all the same)
 
     def timed(self, wall_time_s: float, acquisition_time_s: float) -> Rationale:
         return dataclasses.replace(
@@ -106,6 +116,9 @@ class Rationale:
         d = dataclasses.asdict(self)
         d["candidates"] = [dataclasses.asdict(c) for c in self.candidates]
         d["ranking"] = list(self.ranking)
+        d["pruned"] = [dataclasses.asdict(p) for p in self.pruned]
+        if not self.pruned:
+            del d["pruned"]  # only with feasibility pruning (ftplan profile)
         for key in (
             "objective",
             "card_maneuver",
@@ -113,6 +126,7 @@ class Rationale:
             "acquisition_time_s",
             "lookahead",
             "repeat",
+            "warning",
         ):
             if d[key] is None:
                 del d[key]  # only the policies that have them
@@ -133,6 +147,7 @@ class Rationale:
                 kw["lookahead"] = LookaheadTrace(**trace)
             if data.get("repeat") is not None:
                 kw["repeat"] = RepeatNote(**data["repeat"])
+            kw["pruned"] = tuple(Pruned(**p) for p in data.get("pruned") or ())
             return cls(**kw)
         except (KeyError, TypeError, AttributeError) as e:
             raise SortieError(f"{where}: not a planner rationale ({e})") from None
@@ -162,10 +177,20 @@ class Rationale:
         else:
             line = f"{self.policy}: card step {self.state.step + 1} (outside the action space)"
         if self.policy == "fixed":
-            return line + "; the fixed test card, in order (Table I)"
+            line += "; the fixed test card, in order (Table I)"
+            if self.warning:  # flown all the same: the card is the card
+                line += f"; WARNING predicted infeasible: {self.warning}"
+            return line
         if self.repeat is not None:  # why a card already flown beats every card not yet flown
-            return f"{line}; {self.repeat.summary()}"
+            return f"{line}; {self.repeat.summary()}{self._pruned_note()}"
         runner = by_id.get(self.runner_up) if self.runner_up is not None else None
         if runner is not None:
             line += f"; runner-up {runner.id}: {desc(runner)}"
-        return line
+        return line + self._pruned_note()
+
+    def _pruned_note(self) -> str:
+        """Brief: how many candidates were pruned, and the first one's reason."""
+        if not self.pruned:
+            return ""
+        p = self.pruned[0]
+        return f"; {len(self.pruned)} pruned as infeasible (e.g. {p.id}: {p.reason})"
