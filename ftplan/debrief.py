@@ -100,6 +100,8 @@ class Debrief:
     rms_mach: float | None = None
     rms_nz_g: float | None = None
     dU_predicted: float | None = None  # J_acq of the chosen card / U0
+    # the plan predicted the aircraft cannot fly this card as written (fixed card; issue 8)
+    predicted_infeasible: str | None = None
     # ftplan/acceptance.py: rows dropped at ingest (missing_<ch>, implausible_<ch>) and the
     # completeness problems `update --accept-partial` accepted (empty for a complete maneuver)
     dropped_rows: dict[str, int] = dataclasses.field(default_factory=dict)
@@ -108,6 +110,8 @@ class Debrief:
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["maneuver"] = self.maneuver.to_dict()
+        if d["predicted_infeasible"] is None:
+            del d["predicted_infeasible"]  # only with feasibility pruning (ftplan profile)
         return {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()
         }

@@ -282,6 +282,8 @@ def update(
         out.print(f"  rows dropped at ingest: {why}", markup=False)
     for p in d.accepted_partial:
         out.print(f"  [yellow]accepted partial:[/] {p}")
+    if d.predicted_infeasible:
+        out.print(f"  [yellow]predicted infeasible (flown as written):[/] {d.predicted_infeasible}")
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 

@@ -81,4 +81,6 @@ def predicted_vs_flown(
     rat = sortie.model.rationale(slot.index) or {}
     if rat.get("dU_predicted") is not None:
         out["dU_predicted"] = float(rat["dU_predicted"])
+    if rat.get("warning"):  # the fixed card flew a card the plan said it cannot fly
+        out["predicted_infeasible"] = str(rat["warning"])
     return out
