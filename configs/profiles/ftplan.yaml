@@ -35,6 +35,10 @@ cost_model:                         # issue 8: predict what the aircraft really 
   refit: true                       # every flown card sharpens the cost models
 feasibility:                        # issue 8: which cards the aircraft cannot fly as written
   prune: true                       # pitch authority from the documented control law + fitted models
+  # a g target flown within 0.1 g is flown as written (a flight-test card's tolerance); the
+  # model's available g at M0.5 is within ~0.1 g of the stand-in's (2.94-3.23 g predicted
+  # over a campaign's refits, 2.98-3.07 g flown with the stick on its stop at ~4,650 lb)
+  tolerance_g: 0.1
 action_space:
   # the paper's hand-pruned M0.5 / 4 g (Sec. IV-D) is left to the feasibility model, which
   # prunes it from the flown data (full aft stick holds ~3.1 g at M0.5) and says why

@@ -67,7 +67,7 @@ def assess(c: Candidate, models: AeroModels, settings: Settings, weight_lb: floa
         if sign * (g - held) > tol + 1e-9:
             stick = "aft" if sign > 0 else "forward"
             reasons.append(
-                f"{g:g} g is beyond the {held:.1f} g full {stick} stick holds at "
+                f"{g:g} g is beyond the {held:.2f} g full {stick} stick holds at "
                 f"M{m.mach:.2f} (pitch authority)"
             )
     return Verdict(m.id, tuple(reasons), (reach[1], reach[0]))
