@@ -290,8 +290,6 @@ def _check_semantics(s: Settings, file: str) -> None:
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
     _check_pitch_authority(s.aircraft.pitch_authority, file)
-    if s.feasibility.prune and s.aircraft.pitch_authority is None:
-        raise ConfigError(f"{file}: feasibility.prune: needs the aircraft's pitch_authority")
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights

@@ -159,7 +159,8 @@ class FeasibilitySettings:
     """ftplan (issue 8): prune the candidates the aircraft is predicted unable to fly as written
     (ftplan/planners/feasibility.py). prune false = the paper: every action-space card is a
     candidate. tolerance_g: how far a card's g_peak (g_min) may go beyond the load factor the
-    pitch authority is predicted to hold before the card is pruned."""
+    pitch authority is predicted to hold before the card is pruned. An aircraft without a
+    `pitch_authority` (e.g. the T-38) is pruned by its structural limits only."""
 
     prune: bool = False
     tolerance_g: float = field(default=0.0, metadata=value_range(0.0, 2.0))

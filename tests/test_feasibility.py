@@ -262,3 +262,15 @@ def test_plan_prunes_and_records_why(fitted_ftplan, tmp_path, policy):
     assert all(
         c["reward"] is None for c in rationale["candidates"] if c["id"] in pruned
     )  # -inf: the budget's path
+
+
+def test_structural_limits_prune_without_a_control_law(ftplan_settings, baseline_models):
+    """An aircraft without a documented pitch law (the T-38) is pruned by its limits alone."""
+    ac = dataclasses.replace(ftplan_settings.aircraft, pitch_authority=None)
+    s = dataclasses.replace(ftplan_settings, aircraft=ac)
+    w = ac.zero_fuel_weight_lb + 5000.0
+    over = Maneuver(mach=0.5, gdot_up=0.5, gdot_down=-0.5, g_peak=10.0, g_min=-1.0)
+    v = assess(synthesize(over, baseline_models, s, w), baseline_models, s, w)
+    assert v.reasons == ("g_peak 10 g exceeds the load limit 9 g",) and v.reach_g is None
+    m = Maneuver(mach=0.5, gdot_up=0.5, gdot_down=-0.5, g_peak=4.0, g_min=-1.0)
+    assert assess(synthesize(m, baseline_models, s, w), baseline_models, s, w).ok
