@@ -114,15 +114,15 @@ class SearchProblem:
         if self.pruned:
             self.feasible = np.ones(a, dtype=bool)
             self.feasible[list(self.pruned)] = False
-        kept = slice(None) if self.feasible is None else self.feasible
+        kept = np.ones(a, dtype=bool) if self.feasible is None else self.feasible
         r = settings.reward
         self.reward_settings = r
         self._kt_per_mach = kt_per_mach(settings.reference_altitude_ft)
         self.jacq_root = self.j_acq(self.var_root)
-        med = float(np.median(self.jacq_root[kept])) if np.any(kept) else 0.0
+        med = float(np.median(self.jacq_root[kept])) if kept.any() else 0.0
         # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
         self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
-        fmed = float(np.median(self.base_fuel[kept])) if np.any(kept) else 0.0
+        fmed = float(np.median(self.base_fuel[kept])) if kept.any() else 0.0
         self.fuel_median = fmed if fmed > 0 else 1.0  # J_fuel's scale with fuel_scale: median
 
     @classmethod
