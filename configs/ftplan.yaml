@@ -88,7 +88,6 @@ mcts:                              # Sec. III, IV-D
   discount: 0.95
   simulations_per_action: 5        # m = 5 |A| = 680
   leaf_value: 0.0
-  seed: 0
   simulations: 0                   # ftplan: total per call; 0 = simulations_per_action * |A|
   widening_alpha: 0.0              # ftplan: progressive widening ceil(c N^alpha); 0 = off (paper)
   widening_c: 1.0

@@ -56,6 +56,7 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "LENGTH_SCALE_PRIORS",
     "MEAN_FITS",
     "PROFILE_DIR",
+    "RETIRED_KEYS",
     "ActionSpace",
     "Aircraft",
     "CostModelSettings",
@@ -90,6 +91,27 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ftplan.yaml"
 PROFILE_DIR = CONFIG_DIR / "profiles"
 DEFAULT_PROFILE = "ftplan"  # what `ftplan new` and `ftplan campaign` use unless told
+
+# Keys older files (sortie snapshots above all) may carry that no longer mean anything: dropped
+# on load with a note in Settings.notes, so an old sortie still loads (a mistyped key is still
+# an error). (block, key) -> why.
+RETIRED_KEYS: dict[tuple[str, str], str] = {
+    ("mcts", "seed"): "never read on the sortie path: each plan is seeded by the sortie "
+    "(sortie.yaml seed * 1000 + card index)",
+}
+
+
+def _drop_retired(data: dict[str, Any], label: str) -> tuple[str, ...]:
+    """Remove RETIRED_KEYS from the loaded mapping (in place); one note per key dropped."""
+    notes = []
+    for (block, key), why in RETIRED_KEYS.items():
+        section = data.get(block)
+        if isinstance(section, dict) and key in section:
+            section = dict(section)
+            section.pop(key)
+            data[block] = section
+            notes.append(f"{label}: {block}.{key} ignored (retired: {why})")
+    return tuple(notes)
 
 
 def profile_names() -> list[str]:
@@ -132,7 +154,7 @@ def _check_overlay_keys(tp: Any, overlay: Any, where: str, file: str) -> None:
     if not (dataclasses.is_dataclass(tp) and isinstance(overlay, dict)):
         return
     hints = typing.get_type_hints(tp)
-    known = {f.name for f in dataclasses.fields(tp)} - {"profile", "source"}
+    known = {f.name for f in dataclasses.fields(tp)} - {"profile", "source", "notes"}
     unknown = sorted(map(str, set(overlay) - known))
     if unknown:
         at = f"{where}: " if where else ""
@@ -180,6 +202,7 @@ def load_settings(
             except ConfigError:
                 raise
     data.pop("source", None)
+    notes = _drop_retired(data, str(path))
     if profile is not None:
         ppath = profile_path(profile)
         overlay = read_yaml(ppath)
@@ -193,7 +216,7 @@ def load_settings(
         label = f"{path} + {ppath}"  # a bad merged value may come from either file
     settings: Settings = build(Settings, data, label)
     _check_semantics(settings, label)
-    return dataclasses.replace(settings, source=str(path))
+    return dataclasses.replace(settings, source=str(path), notes=notes)
 
 
 def with_fuel_budget(

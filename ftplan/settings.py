@@ -164,7 +164,8 @@ class MCTSSettings:
     discount: float = field(metadata=value_range(0.0, 1.0))
     simulations_per_action: int = field(metadata=value_range(1, 10000))
     leaf_value: float = 0.0
-    seed: int = 0
+    # (no seed: a planning call is seeded by the sortie, sortie.yaml seed * 1000 + card index;
+    # the old mcts.seed key was never read there and is dropped from older snapshots, config.py)
     # ftplan: total simulations per call; 0 = simulations_per_action * |A| (the paper's m)
     simulations: int = field(default=0, metadata=value_range(0, 10_000_000))
     # ftplan: progressive widening: a node visited N times considers its ceil(c N^alpha) best
@@ -292,11 +293,13 @@ class Settings:
     fuel_budget: FuelBudget = FuelBudget()
     cost_model: CostModelSettings = field(default_factory=CostModelSettings)
     source: str = ""  # path of the file these settings came from
+    notes: tuple[str, ...] = ()  # what loading ignored (retired keys of older snapshots)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (YAML-able) snapshot, aircraft and mean coefficients inlined."""
         d = _to_plain(self)
         d.pop("source", None)
+        d.pop("notes", None)
         return d
 
 

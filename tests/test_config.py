@@ -63,6 +63,30 @@ def test_snapshot_round_trip(tmp_path, settings):
     assert load_settings(p).to_dict() == settings.to_dict()
 
 
+def test_older_snapshot_with_the_retired_mcts_seed_loads_with_a_note(tmp_path, settings):
+    """Sortie snapshots written before issue 12 carry mcts.seed (never read on the sortie path):
+    they still load, the key is dropped with a note, and a new snapshot no longer has it."""
+    old = settings.to_dict()
+    assert "seed" not in old["mcts"]
+    old["mcts"]["seed"] = 3
+    p = tmp_path / "config.yaml"
+    p.write_text(yaml.safe_dump(old))
+    back = load_settings(p)
+    assert back.to_dict() == settings.to_dict()
+    (note,) = back.notes
+    assert str(p) in note and "mcts.seed ignored" in note and "\n" not in note
+    assert settings.notes == () and "notes" not in settings.to_dict()
+    # the committed sample sorties were written with it, and load
+    sample = Path(__file__).parent / "samples" / "planned" / "config.yaml"
+    assert "mcts.seed ignored" in load_settings(sample).notes[0]
+
+
+def test_a_misspelt_mcts_key_is_still_an_error(tmp_path):
+    p = _write(tmp_path, lambda d: d["mcts"].__setitem__("sed", 0))
+    with pytest.raises(ConfigError, match=r"mcts: unknown field\(s\) sed"):
+        load_settings(p)
+
+
 def test_missing_referenced_file_names_the_referring_file(tmp_path):
     # was "<package>/configs/nope.yaml: cannot read", a path the user never wrote
     p = _write(tmp_path, lambda d: d.__setitem__("aircraft", "nope.yaml"))

@@ -91,10 +91,13 @@ def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     from ftplan.cycle import status as sortie_status
     from ftplan.sortie import Sortie
 
-    st = sortie_status(Sortie.load(sortie_dir))
+    sortie = Sortie.load(sortie_dir)
+    st = sortie_status(sortie)
     if json_out:
         _print_json(st.to_dict())
         return
+    for note in sortie.settings.notes:  # e.g. a retired key in an older config snapshot
+        out.print(f"note: {note}", markup=False)
     out.print(
         f"sortie [b]{st.name}[/]  policy {st.policy}  profile {st.profile}  source {st.source}"
     )

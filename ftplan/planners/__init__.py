@@ -39,14 +39,15 @@ class UnknownPolicyError(FtplanError):
 
 
 def make_planner(policy: str, settings: Settings, seed: int | None = None) -> Planner:
-    """A planner for `policy`; seed None means settings.mcts.seed."""
+    """A planner for `policy`; the cycle seeds it per card (sortie seed * 1000 + index), None
+    means 0."""
     try:
         cls = POLICIES[policy]
     except KeyError:
         raise UnknownPolicyError(
             f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}"
         ) from None
-    return cls.from_settings(settings, settings.mcts.seed if seed is None else seed)
+    return cls.from_settings(settings, 0 if seed is None else seed)
 
 
 __all__ = [
