@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+from ftplan.cli import fly_options as fo
 from ftplan.cli.base import (
     FuelBudgetOpt,
     FuelReserveOpt,
@@ -117,62 +118,17 @@ def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
 @_friendly
 def fly(
     sortie_dir: SortieDir,
-    source: Annotated[
-        str | None,
-        typer.Option(help="xplane (listen for X-Plane UDP) or sim (fly the JSBSim stand-in)."),
-    ] = None,
-    no_tui: Annotated[
-        bool, typer.Option("--no-tui", help="Record headless with a console readout.")
-    ] = False,
-    port: Annotated[
-        int,
-        typer.Option(
-            min=0, max=65535, help="UDP port to listen on (X-Plane's data output destination)."
-        ),
-    ] = 49003,
-    host: Annotated[str, typer.Option(help="Address to listen on.")] = "0.0.0.0",
-    allow_from: Annotated[
-        list[str] | None,
-        typer.Option("--allow-from", help="Accept telemetry only from this sender (repeatable)."),
-    ] = None,
-    duration: Annotated[
-        float | None,
-        typer.Option(
-            help="Stop recording after this many seconds of data (default: the card's "
-            "duration plus 5 s for the pilot to start)."
-        ),
-    ] = None,
-    force: Annotated[
-        bool,
-        typer.Option(
-            help="Fly the card again: the unprocessed recording is moved aside, not lost."
-        ),
-    ] = False,
-    realtime: Annotated[
-        float | None,
-        typer.Option(
-            help="Stand-in speed vs the wall clock (1 = real time; default: as fast "
-            "as possible headless, real time in the cockpit)."
-        ),
-    ] = None,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="With --no-tui: print the recording summary as JSON.")
-    ] = False,
-    # --- X-Plane version and RREF (issue 14): telemetry/xpconnect.py does the work
-    xplane: Annotated[
-        str,
-        typer.Option(
-            help="X-Plane version whose channel map decodes the telemetry: 11, 12, or auto "
-            "(ask the simulator). Telemetry that does not fit the map is refused, not recorded."
-        ),
-    ] = "auto",
-    rref: Annotated[
-        str | None,
-        typer.Option(
-            help="Subscribe every channel over RREF from X-Plane at HOST[:PORT] (port 49000 by "
-            "default), or 'auto' to find it by its beacon; no Data Output rows to tick."
-        ),
-    ] = None,
+    source: fo.Source = None,
+    no_tui: fo.NoTui = False,
+    port: fo.Port = 49003,
+    host: fo.Host = "0.0.0.0",
+    allow_from: fo.AllowFrom = None,
+    duration: fo.Duration = None,
+    force: fo.Force = False,
+    realtime: fo.Realtime = None,
+    json_out: fo.Json = False,
+    xplane: fo.XPlane = "auto",
+    rref: fo.Rref = None,
 ) -> None:
     """Record the next card's maneuver (the three baseline cards come first)."""
     from ftplan.cycle import require_fly

@@ -22,7 +22,7 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -222,20 +222,27 @@ class TransitionCosts:
 class Planner(ABC):
     """plan(belief, grid, weights, state, candidates, progress) -> PlanResult.
 
-    Each planner takes its own frozen settings (SearchSettings plus its policy's), so what it
+    Each planner takes its own frozen settings: SearchSettings plus one frozen object of its
+    policy's (`policy`: MCTSSettings, GreedySettings, LookaheadPolicy, FixedCard), so what it
     depends on is visible; `from_settings` picks them out of the whole Settings.
     """
 
     name: str = ""
 
-    def __init__(self, search: SearchSettings, seed: int = 0) -> None:
+    def __init__(self, search: SearchSettings, policy: Any, seed: int = 0) -> None:
         self.search_settings = search
+        self.policy = policy
         self.seed = int(seed)
 
     @classmethod
-    @abstractmethod
     def from_settings(cls, settings: Settings, seed: int) -> Planner:
         """This planner with its settings taken from the whole Settings."""
+        return cls(SearchSettings.from_settings(settings), cls.policy_settings(settings), seed)
+
+    @staticmethod
+    @abstractmethod
+    def policy_settings(settings: Settings) -> Any:
+        """The policy's own frozen settings, out of the whole Settings."""
 
     def plan(
         self,

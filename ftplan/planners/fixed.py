@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ftplan.errors import FtplanError
@@ -22,7 +23,6 @@ from ftplan.planners.base import (
     PlanResult,
     ProgressFn,
     SearchProblem,
-    SearchSettings,
     report_progress,
 )
 
@@ -34,24 +34,22 @@ class CardExhaustedError(FtplanError):
     """The fixed test card has no maneuver left for this step."""
 
 
+@dataclass(frozen=True)
+class FixedCard:
+    """The test card's maneuvers in order; cycle: start again when it runs out (fuel-budgeted
+    sorties)."""
+
+    card: tuple[Maneuver, ...]
+    cycle: bool = False
+
+
 class FixedPlanner(Planner):
     name = "fixed"
+    policy: FixedCard
 
-    def __init__(
-        self,
-        search: SearchSettings,
-        card: tuple[Maneuver, ...],
-        seed: int = 0,
-        cycle: bool = False,
-    ) -> None:
-        super().__init__(search, seed)
-        self.card = tuple(card)
-        self.cycle = cycle  # fuel-budgeted sorties: start the card again when it runs out
-
-    @classmethod
-    def from_settings(cls, settings: Settings, seed: int) -> FixedPlanner:
-        budgeted = settings.fuel_budget.budget_lb is not None
-        return cls(SearchSettings.from_settings(settings), settings.fixed_card, seed, budgeted)
+    @staticmethod
+    def policy_settings(settings: Settings) -> FixedCard:
+        return FixedCard(tuple(settings.fixed_card), settings.fuel_budget.budget_lb is not None)
 
     def choose(
         self,
@@ -60,8 +58,8 @@ class FixedPlanner(Planner):
         candidates: Sequence[Candidate],
         progress: ProgressFn | None = None,
     ) -> PlanResult:
-        card = self.card
-        if self.cycle and state.step >= 0:
+        card = self.policy.card
+        if self.policy.cycle and state.step >= 0:
             state = dataclasses.replace(state, step=state.step % len(card))
         if not 0 <= state.step < len(card):
             raise CardExhaustedError(

@@ -21,7 +21,6 @@ from ftplan.planners.base import (
     PlanResult,
     ProgressFn,
     SearchProblem,
-    SearchSettings,
     no_feasible_message,
     report_progress,
 )
@@ -32,14 +31,11 @@ if TYPE_CHECKING:
 
 class GreedyPlanner(Planner):
     name = "greedy"
+    policy: GreedySettings
 
-    def __init__(self, search: SearchSettings, greedy: GreedySettings, seed: int = 0) -> None:
-        super().__init__(search, seed)
-        self.greedy = greedy
-
-    @classmethod
-    def from_settings(cls, settings: Settings, seed: int) -> GreedyPlanner:
-        return cls(SearchSettings.from_settings(settings), settings.greedy, seed)
+    @staticmethod
+    def policy_settings(settings: Settings) -> GreedySettings:
+        return settings.greedy
 
     def score(
         self,
@@ -49,7 +45,7 @@ class GreedyPlanner(Planner):
         values: np.ndarray | None = None,
     ) -> np.ndarray:
         total = self.root_terms(problem, state)["total"]  # -inf where over the fuel budget
-        if self.greedy.objective == "reward":
+        if self.policy.objective == "reward":
             return total
         return np.where(np.isfinite(total), problem.jacq_root, -np.inf)
 
@@ -65,7 +61,7 @@ class GreedyPlanner(Planner):
             raise NoFeasibleActionError(no_feasible_message(state))
         choice = int(np.argmax(score))  # ties -> lowest index
         rationale = dataclasses.replace(
-            self.rationale(problem, state, candidates, choice), objective=self.greedy.objective
+            self.rationale(problem, state, candidates, choice), objective=self.policy.objective
         )
         report_progress(progress, 1, 1)
         return PlanResult(choice, candidates[choice].maneuver, rationale)

@@ -31,7 +31,6 @@ from ftplan.planners.base import (
     PlanResult,
     ProgressFn,
     SearchProblem,
-    SearchSettings,
     no_feasible_message,
     report_progress,
 )
@@ -49,38 +48,28 @@ class LookaheadOutcome:
     choice: int
 
 
+@dataclass(frozen=True)
+class LookaheadPolicy:
+    """Depth and beam from `lookahead`; discount and leaf value are MCTS's, so both value the
+    same sequences."""
+
+    lookahead: LookaheadSettings
+    discount: float
+    leaf_value: float = 0.0
+
+
 class LookaheadPlanner(Planner):
     name = "lookahead"
+    policy: LookaheadPolicy
 
-    def __init__(
-        self,
-        search: SearchSettings,
-        lookahead: LookaheadSettings,
-        discount: float,
-        leaf_value: float = 0.0,
-        seed: int = 0,
-    ) -> None:
-        super().__init__(search, seed)
-        self.lookahead = lookahead
-        self.discount = float(discount)
-        self.leaf_value = float(leaf_value)
-
-    @classmethod
-    def from_settings(cls, settings: Settings, seed: int) -> LookaheadPlanner:
-        """Depth and beam from `lookahead`; discount and leaf value are MCTS's, so both value
-        the same sequences."""
+    @staticmethod
+    def policy_settings(settings: Settings) -> LookaheadPolicy:
         m = settings.mcts
-        return cls(
-            SearchSettings.from_settings(settings),
-            settings.lookahead,
-            m.discount,
-            m.leaf_value,
-            seed,
-        )
+        return LookaheadPolicy(settings.lookahead, float(m.discount), float(m.leaf_value))
 
     def evaluate(self, problem: SearchProblem, state: PlanningState) -> LookaheadOutcome:
-        depth, beam = self.lookahead.depth, self.lookahead.beam
-        gamma, leaf = self.discount, self.leaf_value
+        depth, beam = self.policy.lookahead.depth, self.policy.lookahead.beam
+        gamma, leaf = self.policy.discount, self.policy.leaf_value
         n_a = problem.n_actions
         values = np.full(n_a, -np.inf)
         cont = np.full((n_a, depth - 1), -1, dtype=np.int64)
@@ -156,8 +145,8 @@ class LookaheadPlanner(Planner):
     ) -> PlanResult:
         out = self.evaluate(problem, state)
         trace = LookaheadTrace(
-            depth=self.lookahead.depth,
-            beam=self.lookahead.beam,
+            depth=self.policy.lookahead.depth,
+            beam=self.policy.lookahead.beam,
             sequences=out.sequences,
             continuation=tuple(
                 candidates[int(b)].maneuver.id for b in out.continuation[out.choice] if b >= 0

@@ -37,7 +37,6 @@ from ftplan.planners.base import (
     PlanResult,
     ProgressFn,
     SearchProblem,
-    SearchSettings,
     no_feasible_message,
     report_progress,
 )
@@ -81,14 +80,11 @@ class SearchOutcome:
 
 class MCTSPlanner(Planner):
     name = "mcts"
+    policy: MCTSSettings
 
-    def __init__(self, search: SearchSettings, mcts: MCTSSettings, seed: int = 0) -> None:
-        super().__init__(search, seed)
-        self.mcts = mcts
-
-    @classmethod
-    def from_settings(cls, settings: Settings, seed: int) -> MCTSPlanner:
-        return cls(SearchSettings.from_settings(settings), settings.mcts, seed)
+    @staticmethod
+    def policy_settings(settings: Settings) -> MCTSSettings:
+        return settings.mcts
 
     def _node(
         self,
@@ -100,13 +96,13 @@ class MCTSPlanner(Planner):
     ) -> _Node:
         terms = problem.reward_terms(var, fuel, mach, budget_lb)
         node = _Node(var, fuel, mach, terms["total"], terms["fuel_lb"], budget_lb)
-        if self.mcts.widening_alpha > 0:
+        if self.policy.widening_alpha > 0:
             r = node.reward[node.eligible]
             node.eligible = node.eligible[np.argsort(-r, kind="stable")]
         return node
 
     def budget(self, n_candidates: int) -> int:
-        m = self.mcts
+        m = self.policy
         return m.simulations or m.simulations_per_action * n_candidates
 
     def search(
@@ -129,7 +125,7 @@ class MCTSPlanner(Planner):
         return SearchOutcome(root.n_a.copy(), root.q_a.copy(), total, choice, root)
 
     def _select(self, node: _Node, rng: np.random.Generator) -> int:
-        m = self.mcts
+        m = self.policy
         allowed = node.eligible
         if m.widening_alpha > 0:
             k = math.ceil(m.widening_c * (node.visits + 1) ** m.widening_alpha)
@@ -144,7 +140,7 @@ class MCTSPlanner(Planner):
     def _simulate(
         self, problem: SearchProblem, node: _Node, depth: int, rng: np.random.Generator
     ) -> float:
-        m = self.mcts
+        m = self.policy
         if depth >= m.depth:
             return m.leaf_value
         if node.eligible.size == 0:
