@@ -15,7 +15,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ftplan.metrics import SortieMetrics
-from ftplan.presentation import maneuver_text
+from ftplan.presentation import maneuver_text, number
 
 RMS_KEYS = ("rms_alpha_deg", "rms_de_deg", "rms_mach", "rms_nz_g")
 
@@ -75,7 +75,7 @@ def summarize_prediction(
 
 
 def _f(x: float | None, spec: str) -> str:
-    return "—" if x is None or not math.isfinite(x) else format(x, spec)
+    return number(x, spec)
 
 
 def card_table(m: SortieMetrics) -> Table:

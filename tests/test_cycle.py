@@ -369,6 +369,8 @@ def test_repeat_rationale_compares_with_the_best_new_card():
     assert note.expected_dU == pytest.approx(0.2) and note.best_new_expected_dU == pytest.approx(
         0.1
     )
+    from ftplan.presentation import why_line
+
     why = dataclasses.replace(rationale, repeat=note)
-    assert "repeat (flown 2x before): expected ΔU 0.2, value 3 vs best new card B" in why.summary()
+    assert "repeat (flown 2x before): expected ΔU 0.2, value 3 vs best new card B" in why_line(why)
     assert Rationale.from_dict(json.loads(json.dumps(why.to_dict()))) == why  # round trip

@@ -17,6 +17,7 @@ from ftplan.planners import POLICIES, PlanningState, Rationale, SearchProblem, m
 from ftplan.planners import SearchSettings as Search
 from ftplan.planners.fixed import CardExhaustedError
 from ftplan.planners.mcts import PROGRESS_EVERY
+from ftplan.presentation import why_line
 
 
 def _with(settings, **blocks):
@@ -180,7 +181,7 @@ def test_rationale_names_best_and_runner_up_and_summarises(settings) -> None:
     # greedy ranks by J_acq: A 0.6, B 0.525, C 0.5 (hand-computed in _hand_built)
     assert r.rationale.runner_up == FAKES[1].maneuver.id
     assert r.rationale.jacq_rank() == {f.maneuver.id: i for i, f in enumerate(FAKES, start=1)}
-    assert r.rationale.summary() == (
+    assert why_line(r.rationale) == (
         f"greedy: J_acq 0.6 (rank 1/3), 0 lb; runner-up {FAKES[1].maneuver.id}: "
         "J_acq 0.525 (rank 2/3), 0 lb"
     )
@@ -207,7 +208,7 @@ def test_every_planner_returns_a_valid_candidate_and_a_complete_rationale(
     assert why.simulations == (2 * len(candidates) if policy == "mcts" else 0)
     data = json.loads(json.dumps(why.to_dict()))  # JSON-able, and read back the same
     assert Rationale.from_dict(data) == why
-    assert why.summary().startswith(f"{policy}: J_acq ")
+    assert why_line(why).startswith(f"{policy}: J_acq ")
 
 
 def test_mcts_fuel_penalty_and_fuel_state(settings) -> None:

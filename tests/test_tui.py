@@ -279,9 +279,9 @@ def test_record_stop_accept_over_loopback_udp(tmp_path, settings):
             await pilot.press("s")
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
             view = app.screen.view
-            assert view.frames == len(ts)
-            assert view.fuel_burned_lb == pytest.approx(1.2 * ts[-1], abs=0.05)
-            assert view.mach_deviation == pytest.approx(0.0, abs=1e-3)
+            assert view.quality.samples == len(ts)
+            assert view.quality.fuel_burned_lb == pytest.approx(1.2 * ts[-1], abs=0.05)
+            assert view.quality.mach_max_dev == pytest.approx(0.0, abs=1e-3)
             await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             await _until(pilot, lambda: app.screen.finished)
@@ -458,9 +458,9 @@ def test_baseline_flown_on_the_standin_over_udp(tmp_path, settings):
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen), timeout=60)
             view = app.screen.view
             card_s = duration_s(app.card.maneuver, settings.flight)
-            assert view.frames >= card_s * settings.flight.sample_rate_hz
-            assert view.rms_error_g is not None and view.rms_error_g < 0.15
-            assert view.mach_deviation is not None and view.mach_deviation < 0.05
+            assert view.quality.samples >= card_s * settings.flight.sample_rate_hz
+            assert view.quality.nz_rms_error_g is not None and view.quality.nz_rms_error_g < 0.15
+            assert view.quality.mach_max_dev < 0.05
             await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             await _until(pilot, lambda: app.screen.finished, timeout=60)
@@ -510,7 +510,7 @@ def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, setti
         app = CockpitApp(d, host="127.0.0.1", port=0)
         async with app.run_test(size=(80, 24)) as pilot:
             await _until(pilot, lambda: isinstance(app.screen, DebriefScreen))
-            assert app.screen.view.frames > 50  # the sample's recorded porpoise
+            assert app.screen.view.quality.samples > 50  # the sample's recorded porpoise
             await pilot.press("a")
             await _until(pilot, lambda: isinstance(app.screen, PlanningScreen))
             await _until(pilot, lambda: app.screen.finished)
@@ -632,7 +632,7 @@ def test_third_baseline_accept_runs_fit_baseline_and_plan_from_the_same_screen(t
             assert screen.failed is None, screen.failed
             states = [s.state.value for s in screen.steps]
             assert states == ["done", "done", "done", "done"]
-            assert "U0" in screen.steps[1].detail
+            assert "U_0" in screen.steps[1].detail
             bar = screen.query_one("#plan-progress")
             assert bar.display and bar.total > 1 and bar.progress == bar.total
             await pilot.press("enter")
@@ -642,29 +642,6 @@ def test_third_baseline_accept_runs_fit_baseline_and_plan_from_the_same_screen(t
 
     asyncio.run(run())
     assert Sortie.load(d).phase is Phase.FLY
-
-
-def test_why_table_matches_the_plans_rationale_file():
-    import dataclasses
-    import json
-
-    from ftplan.tui.card import load_why, why_renderable
-
-    sortie = Sortie.load(_sample("planned"))
-    card = sortie.read_card(sortie.slots()[-1])
-    raw = json.loads((sortie.model.plan_dir(card.index) / "rationale.json").read_text())
-    by_id = {c["id"]: c for c in raw["candidates"]}
-    why = load_why(sortie, card)
-    assert why is not None and why.policy == "mcts" and why.simulations == raw["simulations"]
-    chosen, runner = by_id[card.maneuver.id], by_id[raw["runner_up"]]
-    assert dataclasses.asdict(why.chosen) == chosen
-    assert why.runner_up is not None and dataclasses.asdict(why.runner_up) == runner
-    # the rank as a count, not a sort: 1 + how many candidates have a larger J_acq
-    rank = 1 + sum(c["j_acq"] > chosen["j_acq"] for c in raw["candidates"])
-    text = plain(why_renderable(why), width=40)
-    assert f"{rank}/{len(raw['candidates'])}" in text
-    assert f"{chosen['n']}" in text and "visits" in text and "Q" in text
-    assert f"{chosen['j_acq']:.3g}" in text and f"{runner['j_acq']:.3g}" in text
 
 
 def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):

@@ -13,10 +13,12 @@ from pathlib import Path
 
 import pytest
 
+from ftplan.cycle.fit import FitSummary
+from ftplan.presentation import fit_line, update_line
 from ftplan.telemetry.recorder import read_telemetry
 from ftplan.tui.app import CockpitApp
 from ftplan.tui.debrief import DebriefScreen
-from ftplan.tui.planning import PlanningScreen, StepState, StepView, fit_detail, update_detail
+from ftplan.tui.planning import PlanningScreen, StepState, StepView
 
 SAMPLES = Path(__file__).parent / "samples"
 
@@ -105,8 +107,8 @@ def test_planning_progress(snap_compare, tmp_path):
         screen = PlanningScreen(sortie, run=False, clock=app.clock)
         app.push_screen(screen)
         await pilot.pause()
-        screen.set_step(0, StepView("update", StepState.DONE, update_detail(deb)))
-        screen.set_step(1, StepView("fit-baseline", StepState.DONE, fit_detail(_Obj(fit))))
+        screen.set_step(0, StepView("update", StepState.DONE, update_line(deb)))
+        screen.set_step(1, StepView("fit-baseline", StepState.DONE, fit_line(_fit_summary(fit))))
         screen.set_step(2, StepView("plan", StepState.RUNNING, "policy mcts"))
         budget = sortie.settings.mcts.simulations_per_action * 136
         screen.set_progress(budget // 2, budget)
@@ -120,6 +122,11 @@ def test_help_screen(snap_compare, tmp_path):
     assert snap_compare(app, press=["question_mark"], terminal_size=(100, 36))
 
 
-class _Obj:
-    def __init__(self, d: dict) -> None:
-        self.__dict__.update(d)
+def _fit_summary(record: dict) -> FitSummary:
+    """fit.yaml back to the FitSummary fit-baseline returned (the sample has no calibration)."""
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(FitSummary)} - {"calibration"}
+    kw = {k: v for k, v in record.items() if k in names}
+    kw.setdefault("true_rmse_all", None)
+    return FitSummary(**kw)

@@ -138,41 +138,19 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def _fmt(x: float | None, spec: str) -> str:
-    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+def print_rows(rows: Any, label_width: int = 10) -> None:
+    """Rows of ftplan.presentation, laid out as the cockpit's panels show them."""
+    from ftplan.presentation.table import rows_table
+
+    out.print(rows_table(rows, label_width))
 
 
-def calibration_lines(cal: Any, heldout: Any) -> list[str]:
-    """The belief's truth/calibration metrics and held-out check, for the terminal."""
-    lines = []
-    if cal is not None:
-        lines.append(
-            f"belief vs truth: RMSE {cal.true_rmse:.4f}, 2σ coverage {cal.coverage_2sigma:.2f}, "
-            f"mean |z| {cal.mean_abs_z:.2f}, NLPD {cal.nlpd:.2f}"
-        )
-        lines.append(
-            "  RMSE by Mach " + " ".join(f"M{m}: {v:.4f}" for m, v in cal.rmse_by_mach.items())
-        )
-    if heldout is not None:
-        lines.append(
-            f"held-out prediction of this maneuver: RMSE {heldout.rmse:.4f}, 2σ coverage "
-            f"{heldout.coverage_2sigma:.2f} ({heldout.n} samples)"
-        )
-    return lines
+def print_card(sortie: Any, card: Any) -> None:
+    """The card as the cockpit's card panel shows it: phase, numbers, then why."""
+    from ftplan.presentation import card_why
+    from ftplan.presentation.table import card_table, why_renderable
 
-
-def _print_card(card: Any) -> None:
-    m = card.maneuver
-    out.print(f"[b]card {card.index:02d}[/]  {card.title()}", markup=True)
-    out.print(
-        f"  Mach {m.mach:.2f}   pull {m.gdot_up:g} g/s to {m.g_peak:+g} g   "
-        f"push {m.gdot_down:g} g/s to {m.g_min:+g} g   back to 1 g",
-        markup=False,
-    )
-    out.print(
-        f"  expected {card.expected_duration_s:.1f} s"
-        + ("" if card.expected_fuel_lb is None else f", {card.expected_fuel_lb:.0f} lb fuel"),
-        markup=False,
-    )
-    if card.rationale:
-        out.print(f"  why: {card.rationale}", markup=False)
+    out.print(card_table(card, sortie.settings.flight.reference_altitude_ft))
+    why = card_why(sortie, card)
+    if why is not None:
+        out.print(why_renderable(why))

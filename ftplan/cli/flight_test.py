@@ -8,8 +8,9 @@ from typing import Annotated
 
 import typer
 
-from ftplan.cli.base import JsonFlag, SortieDir, _fmt, _friendly, _print_json, app, err, out
+from ftplan.cli.base import JsonFlag, SortieDir, _friendly, _print_json, app, err, out
 from ftplan.errors import SortieError
+from ftplan.presentation import number
 
 # --------------------------------------------------------------------------- import / validate
 
@@ -117,9 +118,9 @@ def _report_short_period(sortie_dirs: list[Path], figures: Path | None, json_out
         t.add_column(col, justify="right")
     for r in chk.rows:
         t.add_row(f"{r['mach']:.2f}", f"{r['qbar_psf']:.0f}", f"{r['omega_hz_history']:.2f}",
-                  _fmt(r["omega_hz_gp"], ".2f"), _fmt(r["omega_hz_linear"], ".2f"),
-                  f"{r['zeta_history']:.2f}", _fmt(r["zeta_gp"], ".2f"),
-                  _fmt(r["zeta_linear"], ".2f"))  # fmt: skip
+                  number(r["omega_hz_gp"], ".2f"), number(r["omega_hz_linear"], ".2f"),
+                  f"{r['zeta_history']:.2f}", number(r["zeta_gp"], ".2f"),
+                  number(r["zeta_linear"], ".2f"))  # fmt: skip
     out.print(t)
     e = chk.rmse
     out.print(

@@ -7,14 +7,15 @@ from typing import Any
 
 import typer
 
-from ftplan.cli.base import _fmt, _print_card, out
+from ftplan.cli.base import out, print_card
+from ftplan.presentation import number
 
 
 def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> Any:
     from ftplan.cycle import next_card
     from ftplan.sources import StandInSource, make_standin
 
-    _print_card(next_card(sortie))
+    print_card(sortie, next_card(sortie))
     out.print("flying it on the stand-in (transition, then the recorded porpoise) ...")
     t0 = time.monotonic()
     with StandInSource(make_standin(sortie), realtime=realtime) as source:
@@ -49,8 +50,8 @@ def _fly_xplane_headless(
             out.print(f"  {line}", markup=False)
         out.print(
             f"  t {rec.elapsed_s:5.1f} s  frames {rec.frames:4d}  link {link.summary()}  "
-            f"Nz {_fmt(latest.get('nz_g'), '+.2f')}  M {_fmt(latest.get('mach'), '.3f')}  "
-            f"alt {_fmt(latest.get('alt_ft'), '.0f')} ft",
+            f"Nz {number(latest.get('nz_g'), '+.2f')}  M {number(latest.get('mach'), '.3f')}  "
+            f"alt {number(latest.get('alt_ft'), '.0f')} ft",
             markup=False,
         )
 
@@ -59,7 +60,7 @@ def _fly_xplane_headless(
         warning = open_to_all_warning(host, allow_from)  # once listening: an error comes first
         if warning:
             typer.echo(f"ftplan: warning: {warning}", err=True)
-        _print_card(card)
+        print_card(sortie, card)
         to = source.rref_to
         via = f"RREF from {to[0]}:{to[1]}" if to else "DATA"
         out.print(

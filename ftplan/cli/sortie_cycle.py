@@ -16,14 +16,13 @@ from ftplan.cli.base import (
     FuelReserveOpt,
     JsonFlag,
     SortieDir,
-    _fmt,
     _friendly,
-    _print_card,
     _print_json,
     app,
-    calibration_lines,
     err,
     out,
+    print_card,
+    print_rows,
 )
 from ftplan.cli.headless import _fly_sim_headless, _fly_xplane_headless
 from ftplan.errors import SortieError
@@ -81,7 +80,7 @@ def new(
         f"created sortie [b]{sortie.path}[/] (policy {policy}, profile {profile}, seed {seed}, "
         f"{source})"
     )
-    _print_card(card)
+    print_card(sortie, card)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -210,37 +209,12 @@ def update(
     if json_out:
         _print_json(d.to_dict())
         return
+    from ftplan.presentation import belief_rows, flight_rows
+    from ftplan.presentation.gaps import recorded_gaps
+
     out.print(f"[b]debrief {d.index:02d}[/] {d.kind}: {d.label}")
-    out.print(
-        f"  Nz peak {d.nz_peak_g:+.2f} g / min {d.nz_min_g:+.2f} g; tracking RMS "
-        f"{_fmt(d.nz_rms_error_g, '.3f')} g, max {_fmt(d.nz_max_error_g, '.3f')} g "
-        f"(pilot start {_fmt(d.align_lag_s, '+.2f')} s)",
-        markup=False,
-    )
-    out.print(
-        f"  Mach {d.mach_mean:.3f} (card {d.mach_target:.2f}, max dev {d.mach_max_dev:.3f}); "
-        f"fuel {d.fuel_burned_lb:.0f} lb in the maneuver"
-        + (
-            ""
-            if d.fuel_since_previous_lb is None
-            else f", {d.fuel_since_previous_lb:.0f} lb since the previous one"
-        )
-        + f"; {d.samples} samples, {d.gaps} gap(s)",
-        markup=False,
-    )
-    if d.dU is not None:
-        out.print(
-            f"  ΔU {d.dU:.4f} (cumulative {_fmt(d.cum_dU, '.4f')}), U {d.U:.4e}; "
-            f"true RMSE {_fmt(d.true_rmse, '.4f')}",
-            markup=False,
-        )
-    for line in calibration_lines(d.calibration, d.heldout):
-        out.print(f"  {line}", markup=False)
-    if d.dropped_rows:
-        why = ", ".join(f"{k} {v}" for k, v in d.dropped_rows.items())
-        out.print(f"  rows dropped at ingest: {why}", markup=False)
-    for p in d.accepted_partial:
-        out.print(f"  [yellow]accepted partial:[/] {p}")
+    gaps = recorded_gaps(sortie, d.index)
+    print_rows([*flight_rows(d, gaps), *belief_rows(d)], label_width=12)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -258,19 +232,10 @@ def fit_baseline(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     if json_out:
         _print_json(f)
         return
-    out.print(
-        f"fitted on {f.n_train} points in {f.fit_seconds:.1f} s: U_0 = {f.U0:.4e}, "
-        f"true RMSE {_fmt(f.true_rmse, '.4f')}; Cm from {', '.join(sorted(set(f.cm_methods)))}"
-    )
-    out.print(
-        "  length scales "
-        + " ".join(f"{v:.3g}" for v in f.length_scales)
-        + f"; signal variance {f.signal_variance:.3g}; noise variance {f.noise_variance:.3g}"
-        + f" (profile {f.profile})",
-        markup=False,
-    )
-    for line in calibration_lines(f.calibration, None):
-        out.print(f"  {line}", markup=False)
+    from ftplan.presentation import fit_rows
+
+    out.print("[b]fit-baseline[/]")
+    print_rows(fit_rows(f), label_width=12)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -318,5 +283,5 @@ def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     if json_out:
         _print_json(card.to_dict())
         return
-    _print_card(card)
+    print_card(sortie, card)
     out.print(f"next: [b]{sortie.next_command()}[/]")

@@ -31,6 +31,7 @@ from ftplan.planners import (
 )
 from ftplan.planners.base import ProgressFn
 from ftplan.planners.rationale import RepeatNote
+from ftplan.presentation.why import why_line
 from ftplan.sortie import Card, Phase, Sortie
 
 
@@ -152,7 +153,7 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
         maneuver=m,
         expected_duration_s=duration_s(m, settings.flight),
         expected_fuel_lb=float(chosen_fuel),
-        rationale=why.summary(),
+        rationale=why_line(why),
     )
     sortie.write_card(card)
     sortie.log("planned", index=index, policy=sortie.policy, maneuver=m.to_dict(), wall_s=wall)

@@ -1,5 +1,5 @@
-"""Why a planner chose its card: a frozen record written to plans/NN/rationale.json and shown
-(summary()) on the card, in the CLI and in the cockpit."""
+"""Why a planner chose its card: a frozen record written to plans/NN/rationale.json; its text on
+the card (CLI, cockpit, card.yaml) is ftplan.presentation.why's."""
 
 from __future__ import annotations
 
@@ -65,17 +65,6 @@ class RepeatNote:
     best_new: str | None
     best_new_expected_dU: float | None
     best_new_value: float | None
-
-    def summary(self) -> str:
-        return (
-            f"repeat (flown {self.times_flown_before}x before): expected ΔU "
-            f"{_g(self.expected_dU)}, value {_g(self.value)} vs best new card {self.best_new}: "
-            f"ΔU {_g(self.best_new_expected_dU)}, value {_g(self.best_new_value)}"
-        )
-
-
-def _g(x: float | None) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
 
 
 @dataclass(frozen=True)
@@ -144,28 +133,3 @@ class Rationale:
         """Candidate id -> rank by J_acq (1 = highest; ties keep the candidates' order)."""
         ranked = sorted(self.candidates, key=lambda c: -c.j_acq)
         return {c.id: i for i, c in enumerate(ranked, start=1)}
-
-    def summary(self) -> str:
-        """One line: the chosen card's J_acq rank (and Q, N for MCTS) against the runner-up's."""
-        by_id, rank, n = self.by_id(), self.jacq_rank(), len(self.candidates)
-
-        def desc(c: CandidateScore) -> str:
-            bits = [f"J_acq {c.j_acq:.3g} (rank {rank[c.id]}/{n})"]
-            if c.q is not None:  # MCTS: mean return and visits; lookahead: exact value
-                bits.append(f"Q {c.q:.3g}" + ("" if c.n is None else f", N {c.n}"))
-            bits.append(f"{c.fuel_lb:.0f} lb")
-            return ", ".join(bits)
-
-        best = by_id.get(self.best) if self.best is not None else None
-        if best is not None:
-            line = f"{self.policy}: {desc(best)}"
-        else:
-            line = f"{self.policy}: card step {self.state.step + 1} (outside the action space)"
-        if self.policy == "fixed":
-            return line + "; the fixed test card, in order (Table I)"
-        if self.repeat is not None:  # why a card already flown beats every card not yet flown
-            return f"{line}; {self.repeat.summary()}"
-        runner = by_id.get(self.runner_up) if self.runner_up is not None else None
-        if runner is not None:
-            line += f"; runner-up {runner.id}: {desc(runner)}"
-        return line

@@ -3,7 +3,6 @@ policy table, the Welch-test table and the ASCII cumulative-dU plot."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from typing import Any
 
@@ -11,12 +10,12 @@ from rich.markup import escape
 from rich.table import Table
 
 from ftplan.metrics import SortieMetrics
-from ftplan.presentation import maneuver_text
+from ftplan.presentation import maneuver_text, number
 from ftplan.report.summary import LOWER_IS_BETTER, METRICS, POLICY_NAMES, group_name
 
 
 def _fmt(x: float | None, spec: str = ".3f") -> str:
-    return "—" if x is None or not math.isfinite(x) else format(x, spec)
+    return number(x, spec)
 
 
 def sortie_table(m: SortieMetrics) -> Table:

@@ -24,8 +24,9 @@ from textual.widgets import Footer, Static
 
 from ftplan.errors import FtplanError
 from ftplan.lock import sortie_lock
+from ftplan.presentation import card_why
 from ftplan.sortie import SOURCES, Card, Phase, Sortie
-from ftplan.tui.card import CardPanel, CardView, load_why
+from ftplan.tui.card import CardPanel, CardView
 from ftplan.tui.help import ConfirmScreen, HelpScreen
 from ftplan.tui.link import LinkHandling
 from ftplan.tui.planning import PlanningScreen
@@ -182,7 +183,7 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
                 card,
                 s.flight.reference_altitude_ft,
                 status,
-                load_why(self.sortie, card) if card is not None else None,
+                card_why(self.sortie, card) if card is not None else None,
             )
         )
         plot = self.query_one("#profile", ProfilePlot)

@@ -22,6 +22,7 @@ from textual.screen import Screen
 from textual.widgets import Footer, ProgressBar, Static
 
 from ftplan.errors import FtplanError
+from ftplan.presentation import fit_line, update_line
 from ftplan.sortie import Card, Phase, Sortie
 
 
@@ -67,13 +68,6 @@ def steps_renderable(steps: list[StepView], elapsed: dict[int, float] | None = N
     return text
 
 
-def _fmt_value(v: object, fmt: str) -> str:
-    try:
-        return format(float(v), fmt)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return "n/a"
-
-
 class Advance:
     """Runs the steps the sortie's phase calls for; reports through callbacks (any thread)."""
 
@@ -98,13 +92,13 @@ class Advance:
             self._step(0, StepState.RUNNING, "ingesting the newest maneuver")
             # the director accepted after the debrief screen showed what is incomplete
             d = cycle.update(s, accept_partial=True)
-            self._step(0, StepState.DONE, update_detail(d))
+            self._step(0, StepState.DONE, update_line(d))
         else:
             self._step(0, StepState.SKIPPED, "nothing new to ingest")
         if s.phase is Phase.FIT_BASELINE:
             self._step(1, StepState.RUNNING, "fitting lift/fuel/trim models and GP hyperparameters")
             f = cycle.fit_baseline(s)
-            self._step(1, StepState.DONE, fit_detail(f))
+            self._step(1, StepState.DONE, fit_line(f))
         else:
             self._step(1, StepState.SKIPPED, "not due" if not s.has_model else "already fitted")
         card: Card | None = None
@@ -122,38 +116,6 @@ class Advance:
             card = cycle.next_card(s)
         self._step(3, StepState.DONE, card.title())
         return card
-
-
-# update_detail's fields: (attribute path on the Debrief, label, format, unit)
-_UPDATE_FIELDS = (
-    ("dU", "ΔU", ".4f", ""),
-    ("nz_rms_error_g", "Nz RMS", ".3f", " g"),
-    ("true_rmse", "true RMSE", ".4f", ""),
-    ("calibration.coverage_2sigma", "2σ coverage", ".2f", ""),
-    ("heldout.rmse", "held-out RMSE", ".4f", ""),
-)
-
-
-def update_detail(d: object) -> str:
-    """One line from cycle.update's Debrief (ΔU once the GP exists; calibration on the
-    stand-in; the held-out check once planned maneuvers are ingested)."""
-    parts = []
-    for path, label, fmt, unit in _UPDATE_FIELDS:
-        v: object = d
-        for attr in path.split("."):
-            v = getattr(v, attr, None)
-        if v is not None:
-            parts.append(f"{label} {_fmt_value(v, fmt)}{unit}")
-    return ", ".join(parts) or "debrief written"
-
-
-def fit_detail(f: object) -> str:
-    u0 = getattr(f, "U0", None)
-    if u0 is None:
-        return "fitted"
-    cal = getattr(f, "calibration", None)
-    cov = "" if cal is None else f", 2σ coverage {_fmt_value(cal.coverage_2sigma, '.2f')}"
-    return f"U0 {_fmt_value(u0, '.4g')}{cov}"
 
 
 class PlanningScreen(Screen[Card | None]):

@@ -41,27 +41,18 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) ->
         cols = {k: tel.columns[k] for k in ("time_s", "nz_g", "mach", "fuel_lb")}
         q = flight_quality(card.index, card.kind, m, sortie.settings.flight, cols, "", None)
     except FtplanError as e:
-        return DebriefView(title, m, 0, 0.0, None, None, None, None, 0, "", drops, notes=(str(e),))
+        return DebriefView(title, m, None, drops=drops, notes=(str(e),))
     t = cols["time_s"]
     lag = q.align_lag_s or 0.0
     flown_t = [float(x - t[0] - lag) for x in t]  # on the card's clock, as the debrief aligned it
-    gaps = gap_summary(t, sortie.settings.flight.sample_rate_hz)
     return DebriefView(
         title=title,
         maneuver=m,
-        frames=q.samples,
-        duration_s=q.duration_s,
-        rms_error_g=q.nz_rms_error_g,
-        max_error_g=q.nz_max_error_g,
-        mach_deviation=q.mach_max_dev,
-        fuel_burned_lb=q.fuel_burned_lb,
-        gaps=len(gaps.gaps),
-        gap_line=gaps.line(),
+        quality=q,
+        gaps=gap_summary(t, sortie.settings.flight.sample_rate_hz),
         drops=drops,
         flown_t=flown_t,
         flown_nz=[float(x) for x in cols["nz_g"]],
-        nz_peak_g=q.nz_peak_g,
-        nz_min_g=q.nz_min_g,
         path=str(slot.telemetry_path),
         notes=completeness_notes(sortie, card, tel),
     )

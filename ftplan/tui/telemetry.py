@@ -10,6 +10,8 @@ from rich.console import Group, RenderableType
 from rich.text import Text
 from textual.widgets import Static
 
+from ftplan.presentation import number
+
 _STATE_STYLE = {
     "receiving": "bold green",
     "stale": "bold yellow",
@@ -33,12 +35,8 @@ class LinkView:
 
 
 def _fmt(frame: Mapping[str, float] | None, key: str, fmt: str, scale: float = 1.0) -> str:
-    if not frame:
-        return "--"
-    v = frame.get(key, math.nan)
-    if v is None or not math.isfinite(v):
-        return "--"
-    return format(v * scale, fmt)
+    v = None if not frame else frame.get(key)
+    return number(None if v is None else v * scale, fmt)
 
 
 def link_renderable(view: LinkView) -> RenderableType:
