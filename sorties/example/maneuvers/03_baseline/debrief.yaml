@@ -31,3 +31,15 @@ U0: null
 dU: null
 cum_dU: null
 true_rmse: null
+calibration: null
+heldout: null
+refit: false
+true_rmse_all: null
+fuel_predicted_lb: null
+rms_alpha_deg: null
+rms_de_deg: null
+rms_mach: null
+rms_nz_g: null
+dU_predicted: null
+dropped_rows: {}
+accepted_partial: []

@@ -10,5 +10,6 @@ maneuver:
   g_min: -1.0
 expected_duration_s: 19.0
 expected_fuel_lb: 9.682098815413449
-rationale: 'mcts: J_acq 2.38e-05 (rank 1/136), Q 6.82, N 311, 10 lb; runner-up M0.50_up0.5_dn0.5_pk2_mn-1:
-  J_acq 2.36e-05 (rank 2/136), Q 5.4, N 116, 8 lb'
+rationale: "mcts: J_acq 2.38e-05 (rank 1/136), Q 6.82, N 311, 10 lb; repeat (flown\
+  \ 6x before): expected \u0394U 0.25, value 6.82 vs best new card M0.50_up0.5_dn0.5_pk2_mn-1:\
+  \ \u0394U 0.247, value 5.4"
