@@ -306,3 +306,19 @@ def test_bad_profile_is_one_line(tmp_path, args):
     r = _run(*(a.format(tmp=tmp_path) for a in args))
     _assert_one_line_error(r, "profile")
     assert not (tmp_path / "x").exists() and not any((tmp_path / "c").glob("*-*"))
+
+
+def test_status_notes_a_retired_key_of_an_older_snapshot(tmp_path):
+    """The committed samples' snapshots predate the retirement of mcts.seed: status says it
+    was ignored (one line), and the JSON interface is unchanged."""
+    import shutil
+    from pathlib import Path
+
+    d = tmp_path / "planned"
+    shutil.copytree(Path(__file__).parent / "samples" / "planned", d)
+    r = _run("status", d)
+    assert r.exit_code == 0
+    (note,) = [ln for ln in r.stdout.splitlines() if ln.startswith("note: ")]
+    assert "mcts.seed ignored" in note
+    st = json.loads(_run("status", d, "--json").stdout)
+    assert "mcts.seed" not in json.dumps(st) and st["phase"] == "fly"
