@@ -322,3 +322,23 @@ def test_status_notes_a_retired_key_of_an_older_snapshot(tmp_path):
     assert "mcts.seed ignored" in note
     st = json.loads(_run("status", d, "--json").stdout)
     assert "mcts.seed" not in json.dumps(st) and st["phase"] == "fly"
+
+
+def test_an_abort_is_one_line_not_a_traceback(tmp_path, monkeypatch, capsys):
+    """typer's vendored click has no exceptions.Abort: naming it there turned every abort (and
+    a SystemExit passing by, e.g. rich's on a closed pipe) into an AttributeError traceback."""
+    import typer
+    import typer.main
+
+    import ftplan.cycle
+
+    def abort(sortie):
+        raise typer.Abort()
+
+    monkeypatch.setattr(ftplan.cycle, "status", abort)
+    d = tmp_path / "s"
+    assert _run("new", d, "--source", "sim").exit_code == 0
+    with pytest.raises(SystemExit) as e:
+        typer.main.get_command(app).main(["status", str(d)], standalone_mode=True)
+    assert e.value.code == 1
+    assert capsys.readouterr().err == "ftplan: aborted\n"

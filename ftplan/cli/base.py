@@ -16,8 +16,10 @@ import typer.core
 
 try:  # typer >= 0.2x raises its vendored click's exceptions, not the click package's
     from typer import _click as click
+    from typer.exceptions import Abort  # not in the vendored click.exceptions
 except ImportError:  # pragma: no cover - older typer on plain click
     import click  # type: ignore[no-redef]
+    from click.exceptions import Abort  # type: ignore[no-redef,assignment]
 from rich.console import Console
 
 from ftplan.errors import FtplanError
@@ -40,7 +42,7 @@ class _OneLineUsageErrors(typer.core.TyperGroup):
             see = f" (see `{ctx.command_path} --help`)" if ctx is not None else ""
             typer.echo(f"ftplan: error: {_one_line_text(e.format_message())}{see}", err=True)
             sys.exit(e.exit_code)
-        except click.exceptions.Abort:
+        except Abort:
             typer.echo("ftplan: aborted", err=True)
             sys.exit(1)
         sys.exit(code if isinstance(code, int) else 0)
