@@ -2,6 +2,7 @@
 
     python tests/rederive.py [SORTIE]          # default sorties/example; prints the comparison
     python tests/rederive.py SORTIE --write    # replace SORTIE's derived files with the new ones
+    python tests/rederive.py SORTIE --json     # the comparison as JSON (tests/test_rederive.py)
 
 A stand-in flight is not time-identical when flown again (the recording starts on the
 director's clock, the stand-in sends on its own), so "the example sortie is byte-identical"
@@ -221,11 +222,16 @@ def report(original: Path, derived: Path) -> str:
 
 
 def main(argv: list[str]) -> int:
-    write = "--write" in argv
-    args = [a for a in argv if a != "--write"]
+    write, as_json = "--write" in argv, "--json" in argv
+    args = [a for a in argv if a not in ("--write", "--json")]
     original = Path(args[0] if args else Path(__file__).parent.parent / "sorties" / "example")
     with tempfile.TemporaryDirectory() as tmp:
         derived = rederive(original, Path(tmp) / original.name)
+        if as_json:  # for tests/test_rederive.py
+            same, diffs = compare(original, derived)
+            rows = [{**d.__dict__, "only_timing": d.only_timing(), "line": d.line()} for d in diffs]
+            print(json.dumps({"same": same, "diffs": rows}))
+            return 0
         print(report(original, derived), end="")
         if write:
             for rel in ("model", "plans"):

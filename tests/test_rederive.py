@@ -4,24 +4,42 @@ snapshot, one BLAS thread as the campaign flies); only clock readings differ."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-from rederive import compare, rederive
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "sorties" / "example"
+from ftplan.campaign import SINGLE_THREAD_ENV
+
+HERE = Path(__file__).resolve().parent
+EXAMPLE = HERE.parent / "sorties" / "example"
 
 
 @pytest.mark.slow
-def test_example_sortie_rederives_byte_identical(tmp_path):
-    derived = rederive(EXAMPLE, tmp_path / "example")
-    same, diffs = compare(EXAMPLE, derived)
+def test_example_sortie_rederives_byte_identical():
+    # In a fresh process pinned to one BLAS thread, as campaign workers run. In the suite's own
+    # process the in-process limit did not hold (the test passed alone, failed after the
+    # others: OpenBLAS's thread count is process-wide, and two threads sum in another order,
+    # ~1e-13 in U and dU); which earlier test leaves it changed is not pinned down.
+    env = {**os.environ, **SINGLE_THREAD_ENV}
+    run = subprocess.run(
+        [sys.executable, str(HERE / "rederive.py"), str(EXAMPLE), "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = json.loads(run.stdout)
+    same, diffs = out["same"], out["diffs"]
     assert "model/gp.npz" in same and "plans/04/candidates.npz" in same
     assert "maneuvers/10_planned/debrief.yaml" in same and "plans/10/rationale.json" not in same
-    bad = [d.line() for d in diffs if not d.only_timing() and d.path != "events.jsonl"]
+    bad = [d["line"] for d in diffs if not d["only_timing"] and d["path"] != "events.jsonl"]
     how = "regenerate with `python tests/rederive.py --write` where a format changed"
     assert not bad, f"re-derived example differs ({how}):\n" + "\n".join(bad)
     # events.jsonl is the flight's history: the same cycle events, numbers to 1e-12 relative
-    (log,) = [d for d in diffs if d.path == "events.jsonl"] or [None]
-    if log is not None:
-        assert not (log.added or log.removed) and log.rel < 1e-12, log.line()
+    for log in (d for d in diffs if d["path"] == "events.jsonl"):
+        assert not (log["added"] or log["removed"]) and log["rel"] < 1e-12, log["line"]
