@@ -10,19 +10,19 @@ from typing import Annotated
 
 import typer
 
+from ftplan.cli import fly_options as fo
 from ftplan.cli.base import (
     FuelBudgetOpt,
     FuelReserveOpt,
     JsonFlag,
     SortieDir,
-    _fmt,
     _friendly,
-    _print_card,
     _print_json,
     app,
-    calibration_lines,
     err,
     out,
+    print_card,
+    print_rows,
 )
 from ftplan.cli.headless import _fly_sim_headless, _fly_xplane_headless
 from ftplan.errors import SortieError
@@ -80,7 +80,7 @@ def new(
         f"created sortie [b]{sortie.path}[/] (policy {policy}, profile {profile}, seed {seed}, "
         f"{source})"
     )
-    _print_card(card)
+    print_card(sortie, card)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -91,10 +91,13 @@ def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     from ftplan.cycle import status as sortie_status
     from ftplan.sortie import Sortie
 
-    st = sortie_status(Sortie.load(sortie_dir))
+    sortie = Sortie.load(sortie_dir)
+    st = sortie_status(sortie)
     if json_out:
         _print_json(st.to_dict())
         return
+    for note in sortie.settings.notes:  # e.g. a retired key in an older config snapshot
+        out.print(f"note: {note}", markup=False)
     out.print(
         f"sortie [b]{st.name}[/]  policy {st.policy}  profile {st.profile}  source {st.source}"
     )
@@ -114,62 +117,17 @@ def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
 @_friendly
 def fly(
     sortie_dir: SortieDir,
-    source: Annotated[
-        str | None,
-        typer.Option(help="xplane (listen for X-Plane UDP) or sim (fly the JSBSim stand-in)."),
-    ] = None,
-    no_tui: Annotated[
-        bool, typer.Option("--no-tui", help="Record headless with a console readout.")
-    ] = False,
-    port: Annotated[
-        int,
-        typer.Option(
-            min=0, max=65535, help="UDP port to listen on (X-Plane's data output destination)."
-        ),
-    ] = 49003,
-    host: Annotated[str, typer.Option(help="Address to listen on.")] = "0.0.0.0",
-    allow_from: Annotated[
-        list[str] | None,
-        typer.Option("--allow-from", help="Accept telemetry only from this sender (repeatable)."),
-    ] = None,
-    duration: Annotated[
-        float | None,
-        typer.Option(
-            help="Stop recording after this many seconds of data (default: the card's "
-            "duration plus 5 s for the pilot to start)."
-        ),
-    ] = None,
-    force: Annotated[
-        bool,
-        typer.Option(
-            help="Fly the card again: the unprocessed recording is moved aside, not lost."
-        ),
-    ] = False,
-    realtime: Annotated[
-        float | None,
-        typer.Option(
-            help="Stand-in speed vs the wall clock (1 = real time; default: as fast "
-            "as possible headless, real time in the cockpit)."
-        ),
-    ] = None,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="With --no-tui: print the recording summary as JSON.")
-    ] = False,
-    # --- X-Plane version and RREF (issue 14): telemetry/xpconnect.py does the work
-    xplane: Annotated[
-        str,
-        typer.Option(
-            help="X-Plane version whose channel map decodes the telemetry: 11, 12, or auto "
-            "(ask the simulator). Telemetry that does not fit the map is refused, not recorded."
-        ),
-    ] = "auto",
-    rref: Annotated[
-        str | None,
-        typer.Option(
-            help="Subscribe every channel over RREF from X-Plane at HOST[:PORT] (port 49000 by "
-            "default), or 'auto' to find it by its beacon; no Data Output rows to tick."
-        ),
-    ] = None,
+    source: fo.Source = None,
+    no_tui: fo.NoTui = False,
+    port: fo.Port = 49003,
+    host: fo.Host = "0.0.0.0",
+    allow_from: fo.AllowFrom = None,
+    duration: fo.Duration = None,
+    force: fo.Force = False,
+    realtime: fo.Realtime = None,
+    json_out: fo.Json = False,
+    xplane: fo.XPlane = "auto",
+    rref: fo.Rref = None,
 ) -> None:
     """Record the next card's maneuver (the three baseline cards come first)."""
     from ftplan.cycle import require_fly
@@ -251,37 +209,12 @@ def update(
     if json_out:
         _print_json(d.to_dict())
         return
+    from ftplan.presentation import belief_rows, flight_rows
+    from ftplan.presentation.gaps import recorded_gaps
+
     out.print(f"[b]debrief {d.index:02d}[/] {d.kind}: {d.label}")
-    out.print(
-        f"  Nz peak {d.nz_peak_g:+.2f} g / min {d.nz_min_g:+.2f} g; tracking RMS "
-        f"{_fmt(d.nz_rms_error_g, '.3f')} g, max {_fmt(d.nz_max_error_g, '.3f')} g "
-        f"(pilot start {_fmt(d.align_lag_s, '+.2f')} s)",
-        markup=False,
-    )
-    out.print(
-        f"  Mach {d.mach_mean:.3f} (card {d.mach_target:.2f}, max dev {d.mach_max_dev:.3f}); "
-        f"fuel {d.fuel_burned_lb:.0f} lb in the maneuver"
-        + (
-            ""
-            if d.fuel_since_previous_lb is None
-            else f", {d.fuel_since_previous_lb:.0f} lb since the previous one"
-        )
-        + f"; {d.samples} samples, {d.gaps} gap(s)",
-        markup=False,
-    )
-    if d.dU is not None:
-        out.print(
-            f"  ΔU {d.dU:.4f} (cumulative {_fmt(d.cum_dU, '.4f')}), U {d.U:.4e}; "
-            f"true RMSE {_fmt(d.true_rmse, '.4f')}",
-            markup=False,
-        )
-    for line in calibration_lines(d.calibration, d.heldout):
-        out.print(f"  {line}", markup=False)
-    if d.dropped_rows:
-        why = ", ".join(f"{k} {v}" for k, v in d.dropped_rows.items())
-        out.print(f"  rows dropped at ingest: {why}", markup=False)
-    for p in d.accepted_partial:
-        out.print(f"  [yellow]accepted partial:[/] {p}")
+    gaps = recorded_gaps(sortie, d.index)
+    print_rows([*flight_rows(d, gaps), *belief_rows(d)], label_width=12)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -299,19 +232,10 @@ def fit_baseline(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     if json_out:
         _print_json(f)
         return
-    out.print(
-        f"fitted on {f.n_train} points in {f.fit_seconds:.1f} s: U_0 = {f.U0:.4e}, "
-        f"true RMSE {_fmt(f.true_rmse, '.4f')}; Cm from {', '.join(sorted(set(f.cm_methods)))}"
-    )
-    out.print(
-        "  length scales "
-        + " ".join(f"{v:.3g}" for v in f.length_scales)
-        + f"; signal variance {f.signal_variance:.3g}; noise variance {f.noise_variance:.3g}"
-        + f" (profile {f.profile})",
-        markup=False,
-    )
-    for line in calibration_lines(f.calibration, None):
-        out.print(f"  {line}", markup=False)
+    from ftplan.presentation import fit_rows
+
+    out.print("[b]fit-baseline[/]")
+    print_rows(fit_rows(f), label_width=12)
     out.print(f"next: [b]{sortie.next_command()}[/]")
 
 
@@ -359,5 +283,5 @@ def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     if json_out:
         _print_json(card.to_dict())
         return
-    _print_card(card)
+    print_card(sortie, card)
     out.print(f"next: [b]{sortie.next_command()}[/]")
