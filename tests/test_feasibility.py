@@ -19,6 +19,7 @@ from ftplan.maneuvers import Maneuver, synthesize
 from ftplan.planners import PlanningState, Rationale, make_planner
 from ftplan.planners.base import SearchProblem, SearchSettings
 from ftplan.planners.feasibility import assess
+from ftplan.presentation import why_line
 from ftplan.telemetry.recorder import read_telemetry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -159,19 +160,21 @@ def test_a_pruned_candidate_is_never_chosen(ftplan_settings, policy):
     assert np.isneginf(problem.reward_terms(problem.var_root, 4000.0, 0.7)["total"][2])
     why = r.rationale
     assert [p.id for p in why.pruned] == [cands[2].maneuver.id]
-    assert "3.0 g full aft stick" in why.pruned[0].reason and "1 pruned" in why.summary()
+    assert "3.0 g full aft stick" in why.pruned[0].reason and "1 pruned" in why_line(why)
     assert Rationale.from_dict(json.loads(json.dumps(why.to_dict()))) == why
 
 
 def test_fixed_card_flies_a_pruned_card_and_warns(ftplan_settings):
     problem = _problem(ftplan_settings, {2: "4 g is beyond the 3.0 g full aft stick holds"})
     cands = _cands(problem)
-    from ftplan.planners.fixed import FixedPlanner
+    from ftplan.planners.fixed import FixedCard, FixedPlanner
 
-    planner = FixedPlanner(SearchSettings.from_settings(ftplan_settings), (cands[2].maneuver,))
+    planner = FixedPlanner(
+        SearchSettings.from_settings(ftplan_settings), FixedCard((cands[2].maneuver,))
+    )
     r = planner.choose(problem, PlanningState(mach=0.7, fuel_remaining_lb=4000.0), cands)
     assert r.index == 2 and r.rationale.warning.startswith("4 g is beyond")
-    assert "WARNING predicted infeasible: 4 g" in r.rationale.summary()
+    assert "WARNING predicted infeasible: 4 g" in why_line(r.rationale)
     assert Rationale.from_dict(json.loads(json.dumps(r.rationale.to_dict()))) == r.rationale
 
 
