@@ -44,6 +44,14 @@ class CandidateScore:
 
 
 @dataclass(frozen=True)
+class Pruned:
+    """A candidate the aircraft is predicted unable to fly as written (planners.feasibility)."""
+
+    id: str
+    reason: str
+
+
+@dataclass(frozen=True)
 class LookaheadTrace:
     """What the exact lookahead valued: its depth and beam, how many sequences, and the best
     continuation after the chosen card."""
@@ -85,6 +93,8 @@ class Rationale:
     ranking: tuple[str, ...] = ()  # candidate ids in the policy's order, best first
     lookahead: LookaheadTrace | None = None  # lookahead: depth, beam, what it valued
     repeat: RepeatNote | None = None  # the cycle: why a card already flown was chosen again
+    pruned: tuple[Pruned, ...] = ()  # candidates the aircraft cannot fly as written, and why
+    warning: str | None = None  # fixed: its card is predicted infeasible (flown all the same)
 
     def timed(self, wall_time_s: float, acquisition_time_s: float) -> Rationale:
         return dataclasses.replace(
@@ -95,6 +105,9 @@ class Rationale:
         d = dataclasses.asdict(self)
         d["candidates"] = [dataclasses.asdict(c) for c in self.candidates]
         d["ranking"] = list(self.ranking)
+        d["pruned"] = [dataclasses.asdict(p) for p in self.pruned]
+        if not self.pruned:
+            del d["pruned"]  # only with feasibility pruning (ftplan profile)
         for key in (
             "objective",
             "card_maneuver",
@@ -102,6 +115,7 @@ class Rationale:
             "acquisition_time_s",
             "lookahead",
             "repeat",
+            "warning",
         ):
             if d[key] is None:
                 del d[key]  # only the policies that have them
@@ -122,6 +136,7 @@ class Rationale:
                 kw["lookahead"] = LookaheadTrace(**trace)
             if data.get("repeat") is not None:
                 kw["repeat"] = RepeatNote(**data["repeat"])
+            kw["pruned"] = tuple(Pruned(**p) for p in data.get("pruned") or ())
             return cls(**kw)
         except (KeyError, TypeError, AttributeError) as e:
             raise SortieError(f"{where}: not a planner rationale ({e})") from None

@@ -83,6 +83,8 @@ def belief_rows(d: Debrief) -> list[Row]:
         why = ", ".join(f"{k} {v}" for k, v in d.dropped_rows.items())
         rows.append(Row("rows dropped", why, style="warn"))
     rows += [Row("accepted partial", p, style="warn") for p in d.accepted_partial]
+    if d.predicted_infeasible:  # the fixed card flew what its plan said the aircraft cannot
+        rows.append(Row("predicted infeasible", d.predicted_infeasible, style="warn"))
     return rows
 
 

@@ -63,7 +63,18 @@ def why_of(r: Rationale, chosen_id: str) -> Why | None:
         notes.append(repeat_text(r.repeat))
     if r.policy == "fixed":
         notes.append(FIXED_NOTE)
+    notes += infeasible_notes(r)
     return Why(why_title(r), tuple(rows), tuple(notes))
+
+
+def infeasible_notes(r: Rationale) -> list[str]:
+    """The fixed card's warning, or how many candidates were pruned and the first reason."""
+    if r.warning:  # flown all the same: the card is the card
+        return [f"WARNING predicted infeasible: {r.warning}"]
+    if not r.pruned:
+        return []
+    p = r.pruned[0]
+    return [f"{len(r.pruned)} pruned as infeasible (e.g. {p.id}: {p.reason})"]
 
 
 def card_why(sortie: Sortie, card: Card) -> Why | None:
@@ -111,10 +122,11 @@ def why_line(r: Rationale) -> str:
     else:
         line = f"{r.policy}: card step {r.state.step + 1} (outside the action space)"
     if r.policy == "fixed":
-        return f"{line}; {FIXED_NOTE}"
-    if r.repeat is not None:  # why a card already flown beats every card not yet flown
-        return f"{line}; {repeat_text(r.repeat)}"
-    runner = by_id.get(r.runner_up) if r.runner_up is not None else None
-    if runner is not None:
-        line += f"; runner-up {runner.id}: {desc(runner)}"
-    return line
+        line = f"{line}; {FIXED_NOTE}"
+    elif r.repeat is not None:  # why a card already flown beats every card not yet flown
+        line = f"{line}; {repeat_text(r.repeat)}"
+    else:
+        runner = by_id.get(r.runner_up) if r.runner_up is not None else None
+        if runner is not None:
+            line += f"; runner-up {runner.id}: {desc(runner)}"
+    return "; ".join([line, *infeasible_notes(r)])
