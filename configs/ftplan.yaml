@@ -125,6 +125,9 @@ cost_model:                        # how a card's cost and trajectory are predic
   # not a campaign's); each sortie's own transitions then pull it toward its aircraft.
   transition_prior: [0.75, 4.5, 14.0, 0.02]
   transition_prior_weight: 1.0
+  # ftplan ("energy" only): null = no sink term; a number adds k_sink W max(-hdot, 0) / 1e6 (lb
+  # per 1e6 lb ft/s of sink at the end of the card) before a card at the same Mach, with this prior
+  transition_sink_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
   refit: false                     # ftplan: refit the aero models on all flown data after update

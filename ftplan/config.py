@@ -271,6 +271,8 @@ def _check_semantics(s: Settings, file: str) -> None:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
+    if cm.transition_sink_prior is not None and not cm.transition_sink_prior >= 0:
+        raise ConfigError(f"{file}: cost_model.transition_sink_prior: need null or a number >= 0")
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights

@@ -133,7 +133,8 @@ class CostModelSettings:
       (induced drag), with the engine's lag (engine_lag_s) between demand and flow.
     transition: "paper" = k_accel / k_decel seconds of flow per knot (Sec. III); "energy" = a
       fit on the sortie's flown transitions of the energy height to gain, the climb coasted
-      off after a pull-up, and the energy to shed (ftplan.transition).
+      off after a pull-up, and the energy to shed (ftplan.transition); transition_sink_prior
+      (not None) adds the sink to arrest before a same-Mach card, with that prior.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
@@ -149,6 +150,7 @@ class CostModelSettings:
     transition: str = "paper"
     transition_prior: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     transition_prior_weight: float = field(default=1.0, metadata=value_range(0.0, None))
+    transition_sink_prior: float | None = None
     lift: str = "paper"
     synthesis: str = "paper"
     refit: bool = False

@@ -11,6 +11,8 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
                                  counted when the next card is not slower (else it is a zoom)
       + k_settle mdot_level      seconds of level flow at the target Mach to settle
       + k_shed  W dE- / 1e6      energy height to shed (idle descent and deceleration)
+     [+ k_sink  W max(-hdot0, 0) / 1e6   ftplan profile: the sink to arrest when the next card
+                                 is at the same Mach (|dM| <= 0.02), lb per 1e6 lb ft/s]
 
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
@@ -27,12 +29,18 @@ from scipy.optimize import nnls
 
 from ftplan.atmosphere import G0_FPS2, speed_of_sound_fps
 
-N_TERMS = 4
-# A typical transition's features (1e6 ft-lb, 1e6 ft-lb, lb/s, 1e6 ft-lb): the scale of the
-# prior's pseudo-rows. Scaling by the data's own feature sizes instead let one transition with
-# a tiny coasted climb and a large residual (M0.5 -> M1.0 after a 2 g card) push k_coast from
-# 4.5 to 40, and the next plan priced a coast off a 500 ft/s climb at 3,400 lb.
-TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0)
+N_TERMS = 4  # the base model; the sink term makes 5
+# The sink term: a card that ends descending (hdot -60 to -140 ft/s after a 1.5 g/s porpoise
+# on the stand-in) keeps sinking while the pilot pulls out and must climb back at the same
+# Mach, where no acceleration absorbs it: same-Mach transitions flew 9-17 lb against 5-9
+# predicted without it. Before a faster card the climb back is part of the acceleration, before
+# a slower one the kinetic energy pays for it, so it counts only at the same Mach.
+SINK_SAME_MACH = 0.02
+# A typical transition's features (1e6 ft-lb, 1e6 ft-lb, lb/s, 1e6 ft-lb, 1e6 lb ft/s): the
+# scale of the prior's pseudo-rows. Scaling by the data's own feature sizes instead let one
+# transition with a tiny coasted climb and a large residual (M0.5 -> M1.0 after a 2 g card)
+# push k_coast from 4.5 to 40, and the next plan priced a coast off a 500 ft/s climb at 3,400 lb.
+TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0, 2.0)
 
 
 @dataclass(frozen=True)
@@ -76,9 +84,14 @@ class AircraftState:
 
 
 def features(
-    start: AircraftState, mach_to: np.ndarray | float, alt_ft: float, level_flow_pps: np.ndarray
+    start: AircraftState,
+    mach_to: np.ndarray | float,
+    alt_ft: float,
+    level_flow_pps: np.ndarray,
+    sink: bool = False,
 ) -> np.ndarray:
-    """(n, 4) regressors of the energy model for legs from `start` to each target Mach."""
+    """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
+    with the sink term."""
     m1 = np.atleast_1d(np.asarray(mach_to, float))
     v1 = m1 * float(speed_of_sound_fps(alt_ft))
     e0 = start.alt_ft + start.vtrue_fps**2 / (2 * G0_FPS2)
@@ -86,19 +99,21 @@ def features(
     coast = max(start.hdot_fps, 0.0) ** 2 / (2 * G0_FPS2)
     holds = m1 >= start.mach - 0.02
     w = start.weight_lb / 1e6
-    return np.column_stack(
-        [
-            w * np.maximum(de, 0.0),
-            w * np.where(holds, coast, 0.0),
-            np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape),
-            w * np.maximum(-de, 0.0),
-        ]
-    )
+    cols = [
+        w * np.maximum(de, 0.0),
+        w * np.where(holds, coast, 0.0),
+        np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape),
+        w * np.maximum(-de, 0.0),
+    ]
+    if sink:
+        same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+        cols.append(w * np.where(same, max(-start.hdot_fps, 0.0), 0.0))
+    return np.column_stack(cols)
 
 
 @dataclass
 class TransitionFuelModel:
-    """f = features @ k, k >= 0 (see the module docstring)."""
+    """f = features @ k, k >= 0 (see the module docstring); 5 coefficients = with the sink."""
 
     k: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     n_fitted: int = 0  # flown transitions behind k
@@ -110,8 +125,12 @@ class TransitionFuelModel:
         alt_ft: float,
         level_flow_pps: np.ndarray | float,
     ) -> np.ndarray:
-        x = features(start, mach_to, alt_ft, np.asarray(level_flow_pps, float))
+        x = features(start, mach_to, alt_ft, np.asarray(level_flow_pps, float), self.sink)
         return x @ np.asarray(self.k, float)
+
+    @property
+    def sink(self) -> bool:
+        return len(self.k) == N_TERMS + 1
 
     def fit(
         self,
@@ -124,12 +143,12 @@ class TransitionFuelModel:
 
         Each pseudo-row is scaled by TYPICAL_FEATURES, so the prior weighs like `prior_weight`
         typical transitions in every coefficient, however little the flown ones say of it."""
-        x = np.asarray(x, float).reshape(-1, N_TERMS)
+        p = np.asarray(prior, float)
+        x = np.asarray(x, float).reshape(-1, p.size)
         y = np.asarray(fuel_lb, float).ravel()
         ok = np.all(np.isfinite(x), axis=1) & np.isfinite(y) & (y >= 0)
         x, y = x[ok], y[ok]
-        p = np.asarray(prior, float)
-        aug = np.sqrt(prior_weight) * np.diag(TYPICAL_FEATURES)
+        aug = np.sqrt(prior_weight) * np.diag(TYPICAL_FEATURES[: p.size])
         a = np.vstack([x, aug])
         b = np.concatenate([y, aug @ p])
         k, _ = nnls(a, b)

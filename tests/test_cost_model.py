@@ -112,6 +112,38 @@ def test_transition_features_price_energy_coast_and_shedding() -> None:
     np.testing.assert_allclose(x[1], [0.0, 0.0, 0.4, w * shed / 1e6])
 
 
+def test_transition_sink_term_counts_only_before_a_same_mach_card() -> None:
+    w = 21500.0
+    a = float(speed_of_sound_fps(15000.0))
+    start = AircraftState(
+        mach=0.505, alt_ft=14870.0, vtrue_fps=0.505 * a, hdot_fps=-60.0, weight_lb=w
+    )
+    x = features(start, np.array([0.5, 0.7, 0.3]), 15000.0, np.full(3, 0.45), sink=True)
+    assert x.shape == (3, 5)
+    # same Mach: 60 ft/s of sink to arrest; faster or slower: the energy exchange absorbs it
+    np.testing.assert_allclose(x[:, 4], [w * 60.0 / 1e6, 0.0, 0.0])
+    np.testing.assert_allclose(
+        x[:, :4], features(start, np.array([0.5, 0.7, 0.3]), 15000.0, np.full(3, 0.45))
+    )
+    climbing = AircraftState(
+        mach=0.5, alt_ft=15200.0, vtrue_fps=0.5 * a, hdot_fps=40.0, weight_lb=w
+    )
+    assert features(climbing, 0.5, 15000.0, np.array([0.45]), sink=True)[0, 4] == 0.0
+
+
+def test_transition_fit_recovers_five_coefficients_with_the_sink() -> None:
+    rng = np.random.default_rng(8)
+    k = np.array([0.8, 0.5, 12.0, 0.05, 3.0])
+    x = np.abs(rng.normal(0, 1, (60, 5))) * [90, 20, 0.8, 200, 2.5]
+    model = TransitionFuelModel().fit(x, x @ k, (0.7, 0.7, 10.0, 0.0, 1.0), prior_weight=1e-9)
+    np.testing.assert_allclose(model.k, k, rtol=1e-5)
+    assert model.sink
+    start = AircraftState(mach=0.5, alt_ft=15000.0, vtrue_fps=520.0, hdot_fps=-100.0, weight_lb=2e4)
+    # fuel_lb uses the fifth column: 3.0 lb per 1e6 lb ft/s of 2e4 lb sinking at 100 ft/s = 6 lb
+    flat = TransitionFuelModel(k=(0.0, 0.0, 0.0, 0.0, 3.0))
+    assert float(flat.fuel_lb(start, 0.5, 15000.0, 0.4)[0]) == pytest.approx(6.0)
+
+
 def test_transition_fit_recovers_k_and_falls_back_to_the_prior() -> None:
     rng = np.random.default_rng(6)
     k = np.array([0.8, 0.5, 12.0, 0.05])

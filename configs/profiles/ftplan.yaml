@@ -30,6 +30,11 @@ cost_model:                         # issue 8: predict what the aircraft really 
   engine_lag_s: 2.0                 # the stand-in's flow trails throttle by ~2 s (spool-up)
   max_fuel_flow_pps: 11.0           # F100 full afterburner at 15,000 ft (stand-in: 9-12 lb/s)
   transition: energy                # fitted on the sortie's flown transitions
+  # a card ending in a sink (-60 to -140 ft/s after 1.5 g/s porpoises) costs a same-Mach
+  # transition 9-17 lb where the 4-term model said 5-9: the pull-out sinks further and climbs
+  # back at constant Mach. Prior = least squares on the 26 same-Mach transitions of seeds 20-22
+  # (not the campaign's 0-7) over the 4-term prior's residual: 2.6 lb per 1e6 lb ft/s.
+  transition_sink_prior: 2.6
   lift: mach_linear                 # stand-in lift slope 3.9/rad at M0.5-0.8, 4.4 at M1.0
   synthesis: climb                  # the pull-up climbs 300-8,000 ft; de follows the g
   refit: true                       # every flown card sharpens the cost models

@@ -111,18 +111,21 @@ class AeroModels:
         transition = None
         if cm.transition == "energy":
             h_ref = settings.flight.reference_altitude_ft
-            x = np.empty((0, 4))
+            prior = list(cm.transition_prior)
+            sink = cm.transition_sink_prior is not None
+            if sink:
+                prior.append(float(cm.transition_sink_prior))
+            x = np.empty((0, len(prior)))
             y = np.empty(0)
             if transitions:
                 x = np.vstack([
                     transition_features(st, m1, h_ref, fuel.flow_pps(
-                        m1, h_ref, 0.0, level_cl(m1, h_ref, st.weight_lb, ac.wing_area_ft2)))
+                        m1, h_ref, 0.0, level_cl(m1, h_ref, st.weight_lb, ac.wing_area_ft2)),
+                        sink)
                     for st, m1, _ in transitions
                 ])  # fmt: skip
                 y = np.array([f for *_, f in transitions])
-            transition = TransitionFuelModel().fit(
-                x, y, cm.transition_prior, cm.transition_prior_weight
-            )
+            transition = TransitionFuelModel().fit(x, y, prior, cm.transition_prior_weight)
         return cls(lift, fuel, trim, elevator, transition, lateral)
 
     def to_dict(self) -> dict[str, Any]:
@@ -179,8 +182,8 @@ class AeroModels:
             transition = None
             if d.get("transition") is not None:
                 k = tuple(float(v) for v in d["transition"]["k"])
-                if len(k) != 4:
-                    raise ValueError("transition.k needs 4 numbers")
+                if len(k) not in (4, 5):
+                    raise ValueError("transition.k needs 4 numbers (5 with the sink term)")
                 transition = TransitionFuelModel(k=k, n_fitted=int(d["transition"]["n_fitted"]))
             lateral = None
             if d.get("lateral") is not None:
