@@ -130,4 +130,5 @@ cost_model:                        # how a card's cost and trajectory are predic
   transition_sink_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
+  alpha_rate: central              # ftplan ("climb" only): q = gamma' + alpha', np.gradient | backward
   refit: false                     # ftplan: refit the aero models on all flown data after update

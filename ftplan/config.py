@@ -266,6 +266,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("transition", ("paper", "energy")),
         ("lift", ("paper", "mach_linear")),
         ("synthesis", ("paper", "climb")),
+        ("alpha_rate", ("central", "backward")),
     ):
         if getattr(cm, key) not in allowed:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")

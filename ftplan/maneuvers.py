@@ -198,7 +198,7 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
     qbar = 0.5 * rho * v * v
     alpha = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
     gamdot = G0_FPS2 * (g - np.cos(gam_s)) / v
-    q = gamdot + np.gradient(alpha, t)
+    q = gamdot + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
     states = np.empty((t.size, 8))
     states[:, 0] = m.mach
     states[:, 1] = rho
@@ -230,6 +230,16 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
         m, states, float(np.trapezoid(flow, t)), duration_s(m, flight), level, t,
         alt_ft=h_s, nz_g=g, hdot_fps=v * np.sin(gam_s),
     )  # fmt: skip
+
+
+def _alpha_rate(alpha: np.ndarray, t: np.ndarray, how: str) -> np.ndarray:
+    """d alpha/dt of the synthesized samples. "central" (np.gradient) puts half of the pull-up's
+    first alpha step into the sample before it, so the synthesized q, and the elevator schedule's
+    de with it, start the pull a sample (0.2 s) before the aircraft does; "backward" is causal:
+    the rate over the interval that ends at each sample (0 at the first)."""
+    if how == "backward":
+        return np.concatenate([[0.0], np.diff(alpha) / np.diff(t)])
+    return np.gradient(alpha, t)
 
 
 def kt_per_mach(h_ft: float) -> float:

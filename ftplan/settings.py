@@ -140,6 +140,8 @@ class CostModelSettings:
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
       path, altitude, rho and qbar follow the pull-up at constant Mach, de from the fitted
       elevator schedule.
+    alpha_rate: ("climb" only) how the synthesized q = gamma' + alpha' differentiates alpha:
+      "central" (np.gradient) or "backward" (causal, the pull starts when the card says).
     refit: refit lift, fuel, elevator and transition models on every flown maneuver after each
       update (the GP is not refitted here).
     """
@@ -153,6 +155,7 @@ class CostModelSettings:
     transition_sink_prior: float | None = None
     lift: str = "paper"
     synthesis: str = "paper"
+    alpha_rate: str = "central"
     refit: bool = False
 
 

@@ -188,6 +188,22 @@ def test_climb_synthesis_follows_an_independent_flight_path_integration(ftplan_s
     assert c.base_fuel_lb > 1.5 * c.fuel_flow_pps * c.duration_s
 
 
+def test_causal_alpha_rate_starts_the_pull_when_the_card_does(ftplan_settings) -> None:
+    m = Maneuver(mach=0.5, gdot_up=1.5, gdot_down=-1.5, g_peak=2.0, g_min=-1.0)
+    cm = dataclasses.replace(ftplan_settings.cost_model, alpha_rate="backward")
+    causal = synthesize(m, _models(), dataclasses.replace(ftplan_settings, cost_model=cm), 22000.0)
+    central = synthesize(m, _models(), ftplan_settings, weight_lb=22000.0)
+    t, a, q = causal.time_s, causal.states[:, 6], causal.states[:, 4]
+    v = 0.5 * speed_of_sound_fps(causal.alt_ft)
+    gamdot = G0_FPS2 * (causal.nz_g - np.cos(np.arcsin(causal.hdot_fps / v))) / v
+    # q = gamma' + (alpha_k - alpha_{k-1}) / dt, written out sample by sample
+    np.testing.assert_allclose(q[1:], gamdot[1:] + np.diff(a) / np.diff(t), atol=1e-9)
+    first = int(np.searchsorted(t, ftplan_settings.flight.steady_segment_s))  # first in the pull
+    assert np.all(np.abs(q[:first]) < 1e-6) and q[first] > 0.01  # level until the pull begins
+    assert central.states[first - 1, 4] > 0.01  # the central difference leaks it a sample early
+    np.testing.assert_allclose(causal.states[:, 6], central.states[:, 6])  # alpha unchanged
+
+
 def test_paper_profile_synthesis_is_unchanged() -> None:
     s = load_settings()
     assert s.cost_model == CostModelSettings()

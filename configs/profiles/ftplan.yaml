@@ -37,6 +37,10 @@ cost_model:                         # issue 8: predict what the aircraft really 
   transition_sink_prior: 2.6
   lift: mach_linear                 # stand-in lift slope 3.9/rad at M0.5-0.8, 4.4 at M1.0
   synthesis: climb                  # the pull-up climbs 300-8,000 ft; de follows the g
+  # causal q: with np.gradient the synthesized pull (and the schedule's de) began a sample before
+  # the aircraft's; backward differences cut the synthesized-vs-flown RMS de of the 168 adaptive
+  # cards of the 8-run campaign's replay from 1.19 to 1.07 deg (fixed card 0.52 either way)
+  alpha_rate: backward
   refit: true                       # every flown card sharpens the cost models
 
 # --- planning (issue 9; docs/planning-experiment.md has the sweep and the campaign)
