@@ -312,12 +312,15 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("transition", ("paper", "energy")),
         ("lift", ("paper", "mach_linear")),
         ("synthesis", ("paper", "climb")),
+        ("alpha_rate", ("central", "backward")),
     ):
         if getattr(cm, key) not in allowed:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
     _check_pitch_authority(s.aircraft.pitch_authority, file)
+    if cm.transition_sink_prior is not None and not cm.transition_sink_prior >= 0:
+        raise ConfigError(f"{file}: cost_model.transition_sink_prior: need null or a number >= 0")
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights
