@@ -39,6 +39,12 @@ fixed_card:                        # Table I, flown in order
   - {mach: 1.0, gdot_up: 1.5, gdot_down: -1.5, g_peak: 3.0, g_min: -0.5}
   - {mach: 0.5, gdot_up: 1.5, gdot_down: -1.5, g_peak: 4.0, g_min: -0.5}
 
+# ftplan (issue 8): prune the candidates the aircraft is predicted unable to fly as written (the
+# aircraft's pitch_authority with the fitted lift model and elevator schedule, and its limits).
+feasibility:
+  prune: false                     # paper: every action-space card is a candidate
+  tolerance_g: 0.0                 # g a card may ask beyond what full stick is predicted to hold
+
 planner_maneuvers: 7               # Sec. IV-A: seven planner-selected follow-up maneuvers
 
 fuel_budget:                       # ftplan: fly planner cards until a fuel budget is spent
@@ -89,7 +95,6 @@ mcts:                              # Sec. III, IV-D
   discount: 0.95
   simulations_per_action: 5        # m = 5 |A| = 680
   leaf_value: 0.0
-  seed: 0
   simulations: 0                   # ftplan: total per call; 0 = simulations_per_action * |A|
   widening_alpha: 0.0              # ftplan: progressive widening ceil(c N^alpha); 0 = off (paper)
   widening_c: 1.0
@@ -126,6 +131,10 @@ cost_model:                        # how a card's cost and trajectory are predic
   # not a campaign's); each sortie's own transitions then pull it toward its aircraft.
   transition_prior: [0.75, 4.5, 14.0, 0.02]
   transition_prior_weight: 1.0
+  # ftplan ("energy" only): null = no sink term; a number adds k_sink W max(-hdot, 0) / 1e6 (lb
+  # per 1e6 lb ft/s of sink at the end of the card) before a card at the same Mach, with this prior
+  transition_sink_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
+  alpha_rate: central              # ftplan ("climb" only): q = gamma' + alpha', np.gradient | backward
   refit: false                     # ftplan: refit the aero models on all flown data after update

@@ -28,6 +28,7 @@ from ftplan.settings import (
     CostModelSettings,
     Envelope,
     EvaluationGrid,
+    FeasibilitySettings,
     Flight,
     FuelBudget,
     GPSettings,
@@ -38,6 +39,7 @@ from ftplan.settings import (
     LookaheadSettings,
     MCTSSettings,
     MeanCoefficients,
+    PitchAuthority,
     Prune,
     RewardSettings,
     Settings,
@@ -56,11 +58,13 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "LENGTH_SCALE_PRIORS",
     "MEAN_FITS",
     "PROFILE_DIR",
+    "RETIRED_KEYS",
     "ActionSpace",
     "Aircraft",
     "CostModelSettings",
     "Envelope",
     "EvaluationGrid",
+    "FeasibilitySettings",
     "Flight",
     "FuelBudget",
     "GPSettings",
@@ -71,6 +75,7 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "LookaheadSettings",
     "MCTSSettings",
     "MeanCoefficients",
+    "PitchAuthority",
     "Prune",
     "RewardSettings",
     "Settings",
@@ -91,6 +96,27 @@ CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ftplan.yaml"
 PROFILE_DIR = CONFIG_DIR / "profiles"
 DEFAULT_PROFILE = "ftplan"  # what `ftplan new` and `ftplan campaign` use unless told
+
+# Keys older files (sortie snapshots above all) may carry that no longer mean anything: dropped
+# on load with a note in Settings.notes, so an old sortie still loads (a mistyped key is still
+# an error). (block, key) -> why.
+RETIRED_KEYS: dict[tuple[str, str], str] = {
+    ("mcts", "seed"): "never read on the sortie path: each plan is seeded by the sortie "
+    "(sortie.yaml seed * 1000 + card index)",
+}
+
+
+def _drop_retired(data: dict[str, Any], label: str) -> tuple[str, ...]:
+    """Remove RETIRED_KEYS from the loaded mapping (in place); one note per key dropped."""
+    notes = []
+    for (block, key), why in RETIRED_KEYS.items():
+        section = data.get(block)
+        if isinstance(section, dict) and key in section:
+            section = dict(section)
+            section.pop(key)
+            data[block] = section
+            notes.append(f"{label}: {block}.{key} ignored (retired: {why})")
+    return tuple(notes)
 
 
 def profile_names() -> list[str]:
@@ -133,7 +159,7 @@ def _check_overlay_keys(tp: Any, overlay: Any, where: str, file: str) -> None:
     if not (dataclasses.is_dataclass(tp) and isinstance(overlay, dict)):
         return
     hints = typing.get_type_hints(tp)
-    known = {f.name for f in dataclasses.fields(tp)} - {"profile", "source"}
+    known = {f.name for f in dataclasses.fields(tp)} - {"profile", "source", "notes"}
     unknown = sorted(map(str, set(overlay) - known))
     if unknown:
         at = f"{where}: " if where else ""
@@ -193,12 +219,13 @@ def load_settings(
             except ConfigError:
                 raise
     data.pop("source", None)
+    notes = _drop_retired(data, str(path))
     if profile is not None:
         data = deep_merge(data, profile_overlay(profile))
         label = f"{path} + {profile_path(profile)}"  # a bad merged value may be from either
     settings: Settings = build(Settings, data, label)
     _check_semantics(settings, label)
-    return dataclasses.replace(settings, source=str(path))
+    return dataclasses.replace(settings, source=str(path), notes=notes)
 
 
 def with_fuel_budget(
@@ -216,6 +243,20 @@ def with_fuel_budget(
             raise ConfigError(f"--fuel-reserve: must be >= 0 lb, got {reserve_lb}")
         fb = dataclasses.replace(fb, reserve_lb=float(reserve_lb))
     return dataclasses.replace(settings, fuel_budget=fb)
+
+
+def _check_pitch_authority(pa: PitchAuthority | None, file: str) -> None:
+    if pa is None:
+        return
+    where = f"{file}: aircraft.pitch_authority"
+    aft, fwd = pa.stick_limits
+    if not aft < 0 < fwd:
+        raise ConfigError(f"{where}.stick_limits: need [full aft < 0, full forward > 0]")
+    a, g = pa.stick_gain_alpha_rad, pa.stick_gain
+    if len(a) < 2 or len(a) != len(g) or any(x >= y for x, y in zip(a, a[1:], strict=False)):
+        raise ConfigError(f"{where}: stick_gain_alpha_rad must rise, one stick_gain per point")
+    if min(g) < 0:
+        raise ConfigError(f"{where}.stick_gain: must be >= 0")
 
 
 def _check_semantics(s: Settings, file: str) -> None:
@@ -271,11 +312,15 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("transition", ("paper", "energy")),
         ("lift", ("paper", "mach_linear")),
         ("synthesis", ("paper", "climb")),
+        ("alpha_rate", ("central", "backward")),
     ):
         if getattr(cm, key) not in allowed:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
+    _check_pitch_authority(s.aircraft.pitch_authority, file)
+    if cm.transition_sink_prior is not None and not cm.transition_sink_prior >= 0:
+        raise ConfigError(f"{file}: cost_model.transition_sink_prior: need null or a number >= 0")
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights

@@ -137,12 +137,15 @@ class CostModelSettings:
       (induced drag), with the engine's lag (engine_lag_s) between demand and flow.
     transition: "paper" = k_accel / k_decel seconds of flow per knot (Sec. III); "energy" = a
       fit on the sortie's flown transitions of the energy height to gain, the climb coasted
-      off after a pull-up, and the energy to shed (ftplan.transition).
+      off after a pull-up, and the energy to shed (ftplan.transition); transition_sink_prior
+      (not None) adds the sink to arrest before a same-Mach card, with that prior.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
       path, altitude, rho and qbar follow the pull-up at constant Mach, de from the fitted
       elevator schedule.
+    alpha_rate: ("climb" only) how the synthesized q = gamma' + alpha' differentiates alpha:
+      "central" (np.gradient) or "backward" (causal, the pull starts when the card says).
     refit: refit lift, fuel, elevator and transition models on every flown maneuver after each
       update (the GP is not refitted here).
     """
@@ -153,9 +156,23 @@ class CostModelSettings:
     transition: str = "paper"
     transition_prior: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     transition_prior_weight: float = field(default=1.0, metadata=value_range(0.0, None))
+    transition_sink_prior: float | None = None
     lift: str = "paper"
     synthesis: str = "paper"
+    alpha_rate: str = "central"
     refit: bool = False
+
+
+@dataclass(frozen=True)
+class FeasibilitySettings:
+    """ftplan (issue 8): prune the candidates the aircraft is predicted unable to fly as written
+    (ftplan/planners/feasibility.py). prune false = the paper: every action-space card is a
+    candidate. tolerance_g: how far a card's g_peak (g_min) may go beyond the load factor the
+    pitch authority is predicted to hold before the card is pruned. An aircraft without a
+    `pitch_authority` (e.g. the T-38) is pruned by its structural limits only."""
+
+    prune: bool = False
+    tolerance_g: float = field(default=0.0, metadata=value_range(0.0, 2.0))
 
 
 @dataclass(frozen=True)
@@ -168,7 +185,8 @@ class MCTSSettings:
     discount: float = field(metadata=value_range(0.0, 1.0))
     simulations_per_action: int = field(metadata=value_range(1, 10000))
     leaf_value: float = 0.0
-    seed: int = 0
+    # (no seed: a planning call is seeded by the sortie, sortie.yaml seed * 1000 + card index;
+    # the old mcts.seed key was never read there and is dropped from older snapshots, config.py)
     # ftplan: total simulations per call; 0 = simulations_per_action * |A| (the paper's m)
     simulations: int = field(default=0, metadata=value_range(0, 10_000_000))
     # ftplan: progressive widening: a node visited N times considers its ceil(c N^alpha) best
@@ -247,6 +265,23 @@ class Envelope:
 
 
 @dataclass(frozen=True)
+class PitchAuthority:
+    """The pitch flight-control law as documented for the aircraft (aircraft YAML
+    `pitch_authority:`; ftplan/aero/authority.py): with u = stick * gain(alpha),
+        de / de_max = u + alpha_gain * alpha + loop_gain * (u + pitch_rate_gain * q
+                      - load_gain * (n - 1)),
+    clipped to +-1. A direct stick-to-stabilator aircraft has all gains 0 and gain 1."""
+
+    stick_limits: tuple[float, float]  # (full aft, full forward); aft is negative
+    stick_gain_alpha_rad: tuple[float, ...]  # breakpoints of the stick's gain vs alpha
+    stick_gain: tuple[float, ...]
+    alpha_gain: float = 0.0  # per rad of alpha (nose down)
+    loop_gain: float = 0.0  # proportional gain of the pitch loop
+    pitch_rate_gain: float = 0.0  # per rad/s
+    load_gain: float = 0.0  # per g above 1
+
+
+@dataclass(frozen=True)
 class Aircraft:
     name: str
     wing_area_ft2: float = field(metadata=value_range(0.0, None, open_lo=True))
@@ -262,6 +297,8 @@ class Aircraft:
     # None only in sortie snapshots written before limits existed
     limits: AircraftLimits | None = None
     envelope: Envelope | None = None
+    # the pitch control law, for predicting which cards the stick cannot fly (None: unknown)
+    pitch_authority: PitchAuthority | None = None
 
 
 @dataclass(frozen=True)
@@ -295,12 +332,15 @@ class Settings:
     lookahead: LookaheadSettings = LookaheadSettings()
     fuel_budget: FuelBudget = FuelBudget()
     cost_model: CostModelSettings = field(default_factory=CostModelSettings)
+    feasibility: FeasibilitySettings = FeasibilitySettings()
     source: str = ""  # path of the file these settings came from
+    notes: tuple[str, ...] = ()  # what loading ignored (retired keys of older snapshots)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (YAML-able) snapshot, aircraft and mean coefficients inlined."""
         d = _to_plain(self)
         d.pop("source", None)
+        d.pop("notes", None)
         return d
 
 

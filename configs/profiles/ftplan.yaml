@@ -35,9 +35,28 @@ cost_model:                         # issue 8: predict what the aircraft really 
   engine_lag_s: 2.0                 # the stand-in's flow trails throttle by ~2 s (spool-up)
   max_fuel_flow_pps: 11.0           # F100 full afterburner at 15,000 ft (stand-in: 9-12 lb/s)
   transition: energy                # fitted on the sortie's flown transitions
+  # a card ending in a sink (-60 to -140 ft/s after 1.5 g/s porpoises) costs a same-Mach
+  # transition 9-17 lb where the 4-term model said 5-9: the pull-out sinks further and climbs
+  # back at constant Mach. Prior = least squares on the 26 same-Mach transitions of seeds 20-22
+  # (not the campaign's 0-7) over the 4-term prior's residual: 2.6 lb per 1e6 lb ft/s.
+  transition_sink_prior: 2.6
   lift: mach_linear                 # stand-in lift slope 3.9/rad at M0.5-0.8, 4.4 at M1.0
   synthesis: climb                  # the pull-up climbs 300-8,000 ft; de follows the g
+  # causal q: with np.gradient the synthesized pull (and the schedule's de) began a sample before
+  # the aircraft's; backward differences cut the synthesized-vs-flown RMS de of the 168 adaptive
+  # cards of the 8-run campaign's replay from 1.19 to 1.07 deg (fixed card 0.52 either way)
+  alpha_rate: backward
   refit: true                       # every flown card sharpens the cost models
+feasibility:                        # issue 8: which cards the aircraft cannot fly as written
+  prune: true                       # pitch authority from the documented control law + fitted models
+  # a g target flown within 0.1 g is flown as written (a flight-test card's tolerance); the
+  # model's available g at M0.5 is within ~0.1 g of the stand-in's (2.94-3.23 g predicted
+  # over a campaign's refits, 2.98-3.07 g flown with the stick on its stop at ~4,650 lb)
+  tolerance_g: 0.1
+action_space:
+  # the paper's hand-pruned M0.5 / 4 g (Sec. IV-D) is left to the feasibility model, which
+  # prunes it from the flown data (full aft stick holds ~3.1 g at M0.5) and says why
+  prune: []
 
 # --- planning (issue 9; docs/planning-experiment.md has the sweep and the campaign)
 reward:

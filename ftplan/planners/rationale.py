@@ -1,5 +1,5 @@
-"""Why a planner chose its card: a frozen record written to plans/NN/rationale.json and shown
-(summary()) on the card, in the CLI and in the cockpit."""
+"""Why a planner chose its card: a frozen record written to plans/NN/rationale.json; its text on
+the card (CLI, cockpit, card.yaml) is ftplan.presentation.why's."""
 
 from __future__ import annotations
 
@@ -44,6 +44,14 @@ class CandidateScore:
 
 
 @dataclass(frozen=True)
+class Pruned:
+    """A candidate the aircraft is predicted unable to fly as written (planners.feasibility)."""
+
+    id: str
+    reason: str
+
+
+@dataclass(frozen=True)
 class LookaheadTrace:
     """What the exact lookahead valued: its depth and beam, how many sequences, and the best
     continuation after the chosen card."""
@@ -66,17 +74,6 @@ class RepeatNote:
     best_new_expected_dU: float | None
     best_new_value: float | None
 
-    def summary(self) -> str:
-        return (
-            f"repeat (flown {self.times_flown_before}x before): expected ΔU "
-            f"{_g(self.expected_dU)}, value {_g(self.value)} vs best new card {self.best_new}: "
-            f"ΔU {_g(self.best_new_expected_dU)}, value {_g(self.best_new_value)}"
-        )
-
-
-def _g(x: float | None) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
-
 
 @dataclass(frozen=True)
 class Rationale:
@@ -96,6 +93,8 @@ class Rationale:
     ranking: tuple[str, ...] = ()  # candidate ids in the policy's order, best first
     lookahead: LookaheadTrace | None = None  # lookahead: depth, beam, what it valued
     repeat: RepeatNote | None = None  # the cycle: why a card already flown was chosen again
+    pruned: tuple[Pruned, ...] = ()  # candidates the aircraft cannot fly as written, and why
+    warning: str | None = None  # fixed: its card is predicted infeasible (flown all the same)
 
     def timed(self, wall_time_s: float, acquisition_time_s: float) -> Rationale:
         return dataclasses.replace(
@@ -106,6 +105,9 @@ class Rationale:
         d = dataclasses.asdict(self)
         d["candidates"] = [dataclasses.asdict(c) for c in self.candidates]
         d["ranking"] = list(self.ranking)
+        d["pruned"] = [dataclasses.asdict(p) for p in self.pruned]
+        if not self.pruned:
+            del d["pruned"]  # only with feasibility pruning (ftplan profile)
         for key in (
             "objective",
             "card_maneuver",
@@ -113,6 +115,7 @@ class Rationale:
             "acquisition_time_s",
             "lookahead",
             "repeat",
+            "warning",
         ):
             if d[key] is None:
                 del d[key]  # only the policies that have them
@@ -133,6 +136,7 @@ class Rationale:
                 kw["lookahead"] = LookaheadTrace(**trace)
             if data.get("repeat") is not None:
                 kw["repeat"] = RepeatNote(**data["repeat"])
+            kw["pruned"] = tuple(Pruned(**p) for p in data.get("pruned") or ())
             return cls(**kw)
         except (KeyError, TypeError, AttributeError) as e:
             raise SortieError(f"{where}: not a planner rationale ({e})") from None
@@ -144,28 +148,3 @@ class Rationale:
         """Candidate id -> rank by J_acq (1 = highest; ties keep the candidates' order)."""
         ranked = sorted(self.candidates, key=lambda c: -c.j_acq)
         return {c.id: i for i, c in enumerate(ranked, start=1)}
-
-    def summary(self) -> str:
-        """One line: the chosen card's J_acq rank (and Q, N for MCTS) against the runner-up's."""
-        by_id, rank, n = self.by_id(), self.jacq_rank(), len(self.candidates)
-
-        def desc(c: CandidateScore) -> str:
-            bits = [f"J_acq {c.j_acq:.3g} (rank {rank[c.id]}/{n})"]
-            if c.q is not None:  # MCTS: mean return and visits; lookahead: exact value
-                bits.append(f"Q {c.q:.3g}" + ("" if c.n is None else f", N {c.n}"))
-            bits.append(f"{c.fuel_lb:.0f} lb")
-            return ", ".join(bits)
-
-        best = by_id.get(self.best) if self.best is not None else None
-        if best is not None:
-            line = f"{self.policy}: {desc(best)}"
-        else:
-            line = f"{self.policy}: card step {self.state.step + 1} (outside the action space)"
-        if self.policy == "fixed":
-            return line + "; the fixed test card, in order (Table I)"
-        if self.repeat is not None:  # why a card already flown beats every card not yet flown
-            return f"{line}; {self.repeat.summary()}"
-        runner = by_id.get(self.runner_up) if self.runner_up is not None else None
-        if runner is not None:
-            line += f"; runner-up {runner.id}: {desc(runner)}"
-        return line
