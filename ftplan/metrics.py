@@ -143,6 +143,14 @@ class SortieMetrics:
             return None
         return _finite_or_none(per_fuel(self.true_rmse[0] - self.true_rmse[-1], self.fuel_lb))
 
+    def at_fuel(self, fuel_lb: float) -> tuple[float, float | None]:
+        """(dU, true RMSE) after the last planner card finished within fuel_lb of planner
+        fuel: what the sortie had bought with that much (equal-fuel comparisons)."""
+        burned = np.concatenate([[0.0], np.cumsum(self.fuel)])
+        at = int(np.searchsorted(burned, fuel_lb + 1e-9, side="right")) - 1
+        rmse = self.true_rmse[at] if self.has_truth else None
+        return float(sum(self.du[:at])), rmse
+
     @property
     def final_true_rmse_all(self) -> float | None:
         return self.true_rmse_all[-1] if self.true_rmse_all else None

@@ -298,3 +298,37 @@ def test_two_profiles_group_by_profile_and_policy():
     assert ("paper/mcts", "ftplan/fixed") not in pairs  # neither profile nor policy shared
     art = cumulative_ascii(s)
     assert "MCTS-wIVR [paper]" in art and "Fixed card [ftplan]" in art
+
+
+def test_equal_fuel_metrics_credit_no_early_stop_by_hand():
+    """A sortie stopped early (e.g. by the card cap) is judged at the fuel every sortie of its
+    setting spent: F = the least total, X(F) after the last card finished within F."""
+    from ftplan.report import summarize
+
+    def sortie(policy, i, fuel, rmse, step=0.1):
+        return SortieMetrics(
+            name=f"{policy}-{i}", policy=policy, source="sim", u0=1.0,
+            u=tuple(1.0 - step * (k + 1) for k in range(len(fuel))), fuel=tuple(fuel),
+            labels=tuple(f"c{k}" for k in range(len(fuel))),
+            tracking_rms_g=tuple(0.05 for _ in fuel), true_rmse=tuple(rmse),
+        )  # fmt: skip
+
+    deep = [sortie("mcts", i, [40.0, 40.0, 40.0 + i], [0.05, 0.03, 0.02 - 0.001 * i, 0.019 - 0.0005 * i],
+                   step=0.1 + 0.002 * i) for i in range(2)]  # fmt: skip
+    cheap = [sortie("greedy", i, [10.0] * (8 + i), [0.05] + [0.045 - 0.001 * i] * (8 + i),
+                    step=0.1 + 0.001 * i) for i in range(2)]  # fmt: skip
+    assert deep[0].at_fuel(85.0) == (pytest.approx(0.2), 0.02)  # two cards done by 85 lb
+    assert deep[0].at_fuel(80.0)[1] == 0.02 and deep[0].at_fuel(79.9)[1] == 0.03
+    s = summarize(deep + cheap)
+    mcts, greedy = s["policies"]["mcts"], s["policies"]["greedy"]
+    assert mcts["common_fuel_lb"] == greedy["common_fuel_lb"] == 80.0  # greedy-0 burned 80
+    # mcts: RMSE 0.02 / 0.019 after 80 lb; greedy: 0.045 after all its cards
+    assert mcts["rmse_reduction_per_lb_at_common_mean"] == pytest.approx(
+        np.mean([(0.05 - 0.02) / 80, (0.05 - 0.019) / 80])  # RMSE(F): index 2 of each
+    )
+    assert greedy["rmse_reduction_per_lb_at_common_mean"] == pytest.approx(0.0055 / 80)
+    assert greedy["rmse_reduction_per_lb_mean"] == pytest.approx(np.mean([0.005 / 80, 0.006 / 90]))
+    assert mcts["dU_per_fuel_at_common_mean"] == pytest.approx(np.mean([0.2, 0.204]) / 80)
+    assert greedy["dU_per_fuel_at_common_mean"] == pytest.approx(np.mean([0.8, 0.808]) / 80)
+    w = {(x["a"], x["b"], x["metric"]): x["p"] for x in s["welch"]}
+    assert w[("mcts", "greedy", "rmse_reduction_per_lb_at_common")] < 0.01

@@ -33,7 +33,13 @@ from ftplan.report.summary import (
     load_metrics,
     summarize,
 )
-from ftplan.report.terminal import cumulative_ascii, policy_table, sortie_table, welch_table
+from ftplan.report.terminal import (
+    cumulative_ascii,
+    equal_fuel_table,
+    policy_table,
+    sortie_table,
+    welch_table,
+)
 
 __all__ = [
     "LOWER_IS_BETTER",
@@ -49,6 +55,7 @@ __all__ = [
     "group_name",
     "group_of",
     "load_metrics",
+    "equal_fuel_table",
     "policy_table",
     "sortie_table",
     "summarize",
@@ -70,6 +77,7 @@ class Report:
             return [sortie_table(self.metrics[0]), prediction.card_table(self.metrics[0]), *maps]
         return [
             policy_table(self.summary),
+            equal_fuel_table(self.summary),
             prediction.policy_table(
                 self.summary["prediction"], {g: group_name(g) for g in self.summary["prediction"]}
             ),

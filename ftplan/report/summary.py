@@ -17,7 +17,16 @@ from ftplan.errors import SortieError
 from ftplan.metrics import SortieMetrics, mean_sd, welch_greater
 from ftplan.sortie import Sortie
 
-METRICS = ("dU_tot", "dU_per_fuel", "fuel_lb", "true_rmse", "rmse_reduction_per_lb", "coverage_end")
+METRICS = (
+    "dU_tot",
+    "dU_per_fuel",
+    "fuel_lb",
+    "true_rmse",
+    "rmse_reduction_per_lb",
+    "coverage_end",
+    "dU_per_fuel_at_common",
+    "rmse_reduction_per_lb_at_common",
+)
 LOWER_IS_BETTER = ("fuel_lb", "true_rmse")
 POLICY_ORDER = ("mcts", "lookahead", "greedy", "fixed")
 POLICY_NAMES = {
@@ -64,7 +73,22 @@ def load_metrics(
     return out
 
 
-def _metric_value(m: SortieMetrics, metric: str) -> float | None:
+def _at_common(m: SortieMetrics, metric: str, common_fuel: float | None) -> float | None:
+    """The per-lb metrics at the setting's common fuel F: dU(F) / F and
+    (RMSE after the baseline - RMSE(F)) / F, where X(F) is after the last card done by F."""
+    if common_fuel is None or common_fuel <= 0 or m.k == 0:
+        return None
+    du, rmse = m.at_fuel(common_fuel)
+    if metric == "dU_per_fuel_at_common":
+        return du / common_fuel
+    if rmse is None or m.true_rmse[0] is None:
+        return None
+    return (m.true_rmse[0] - rmse) / common_fuel
+
+
+def _metric_value(m: SortieMetrics, metric: str, common_fuel: float | None = None) -> float | None:
+    if metric.endswith("_at_common"):
+        return _at_common(m, metric, common_fuel)
     return {
         "dU_tot": m.du_tot,
         "dU_per_fuel": m.du_per_fuel,
@@ -107,6 +131,23 @@ def _groups(metrics: Sequence[SortieMetrics]) -> dict[str, list[SortieMetrics]]:
     for setting, pol in keys:
         g = f"{setting}/{pol}" if several else pol
         out[g] = [m for m in metrics if m.policy == pol and _setting(m) == setting]
+    return out
+
+
+def common_fuel(metrics: Sequence[SortieMetrics]) -> dict[str, float | None]:
+    """Group -> the least planner fuel any sortie of its setting (profile and budget) burned:
+    the fuel every policy of the setting had spent, so their gains can be set side by side
+    (a sortie that stopped early, e.g. at the card cap, is not credited with a small
+    denominator)."""
+    by_setting: dict[str, list[float]] = {}
+    for m in metrics:
+        if m.k > 0:
+            by_setting.setdefault(_setting(m), []).append(m.fuel_lb)
+    groups = _groups(metrics)
+    out: dict[str, float | None] = {}
+    for g, ms in groups.items():
+        fuels = by_setting.get(_setting(ms[0]), []) if ms else []
+        out[g] = min(fuels) if fuels else None
     return out
 
 
@@ -170,8 +211,9 @@ def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
     """The --json structure of issue 4 section 4 (plus curves, sd of true RMSE, t and df)."""
     policies: dict[str, Any] = {}
     by_policy = _groups(metrics)
+    common = common_fuel(metrics)
     for p, ms in by_policy.items():
-        row: dict[str, Any] = {"n": len(ms), "name": group_name(p)}
+        row: dict[str, Any] = {"n": len(ms), "name": group_name(p), "common_fuel_lb": common[p]}
         for metric, key in (
             ("dU_tot", "dU_tot"),
             ("dU_per_fuel", "dU_per_fuel"),
@@ -185,8 +227,10 @@ def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
             ("coverage_end", "coverage_end"),
             ("true_rmse_ratio", "true_rmse_ratio"),
             ("nlpd_end", "nlpd_end"),
+            ("dU_per_fuel_at_common", "dU_per_fuel_at_common"),
+            ("rmse_reduction_per_lb_at_common", "rmse_reduction_per_lb_at_common"),
         ):
-            mu, sd = mean_sd([_metric_value(m, metric) for m in ms])
+            mu, sd = mean_sd([_metric_value(m, metric, common[p]) for m in ms])
             row[f"{key}_mean"], row[f"{key}_sd"] = _clean(mu), _clean(sd)
         pmu, psd = mean_sd([m.predicted_fuel_lb for m in ms])
         row["predicted_fuel_mean"], row["predicted_fuel_sd"] = _clean(pmu), _clean(psd)
@@ -202,8 +246,8 @@ def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
             continue
         for metric in METRICS:
             res = welch_greater(
-                [_metric_value(m, metric) for m in by_policy[a]],
-                [_metric_value(m, metric) for m in by_policy[b]],
+                [_metric_value(m, metric, common[a]) for m in by_policy[a]],
+                [_metric_value(m, metric, common[b]) for m in by_policy[b]],
             )
             welch.append(
                 {

@@ -159,6 +159,32 @@ def policy_table(summary: dict[str, Any]) -> Table:
     return t
 
 
+def equal_fuel_table(summary: dict[str, Any]) -> Table:
+    """The per-lb metrics at the common fuel F of each setting (the least planner fuel any
+    of its sorties burned): every policy judged on the same fuel, whatever ended its sortie."""
+    t = Table(
+        title="At equal fuel (mean ± sd)",
+        caption="F: the least planner fuel any sortie of the setting burned; ΔU(F), RMSE(F): "
+        "after the last card finished within F lb; per lb = divided by F",
+    )
+    for col in ("method", "F (lb)", "ΔU(F)/F (×10⁻⁴)", "RMSE red.(F)/F (×10⁻⁶)"):
+        t.add_column(col, justify="left" if col == "method" else "right")
+    for p, r in summary["policies"].items():
+        f = r.get("common_fuel_lb")
+        t.add_row(
+            escape(group_name(p)),
+            "—" if f is None else f"{f:.0f}",
+            _pm(r.get("dU_per_fuel_at_common_mean"), r.get("dU_per_fuel_at_common_sd"), ".2f", 1e4),
+            _pm(
+                r.get("rmse_reduction_per_lb_at_common_mean"),
+                r.get("rmse_reduction_per_lb_at_common_sd"),
+                ".2f",
+                1e6,
+            ),
+        )
+    return t
+
+
 def welch_table(summary: dict[str, Any]) -> Table:
     """The directional tests: for each metric and pair, a = the policy with the larger mean
     (all ordered pairs are in the JSON)."""
@@ -173,6 +199,8 @@ def welch_table(summary: dict[str, Any]) -> Table:
         "true_rmse": "true_rmse",
         "rmse_reduction_per_lb": "rmse_reduction_per_lb",
         "coverage_end": "coverage_end",
+        "dU_per_fuel_at_common": "dU_per_fuel_at_common",
+        "rmse_reduction_per_lb_at_common": "rmse_reduction_per_lb_at_common",
     }
     pols = summary["policies"]
     for w in sorted(summary["welch"], key=lambda w: METRICS.index(w["metric"])):
