@@ -313,7 +313,8 @@ def test_equal_fuel_metrics_credit_no_early_stop_by_hand():
             tracking_rms_g=tuple(0.05 for _ in fuel), true_rmse=tuple(rmse),
         )  # fmt: skip
 
-    deep = [sortie("mcts", i, [40.0, 40.0, 40.0 + i], [0.05, 0.03, 0.02 - 0.001 * i, 0.019 - 0.0005 * i],
+    deep = [sortie("mcts", i, [40.0, 40.0, 40.0 + i],
+                   [0.05, 0.03, 0.02 - 0.001 * i, 0.019 - 0.0005 * i],
                    step=0.1 + 0.002 * i) for i in range(2)]  # fmt: skip
     cheap = [sortie("greedy", i, [10.0] * (8 + i), [0.05] + [0.045 - 0.001 * i] * (8 + i),
                     step=0.1 + 0.001 * i) for i in range(2)]  # fmt: skip
