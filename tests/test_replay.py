@@ -82,8 +82,11 @@ def test_fly_source_xplane_records_a_replayed_event(
             if csv_path.exists():
                 break
             threading.Event().wait(0.05)
+        # the recorder subscribes to the listener just after it creates the file: under load
+        # (CI's 2 cores) a packet sent in between was lost from the count (119 of 120)
+        threading.Event().wait(0.5)
         sent.append(replay(extract, MAP, "127.0.0.1", port, ["20"], 40.0, on_event=print))
-        for _ in range(100):
+        for _ in range(400):  # up to 20 s for the last rows to reach the file under load
             if len(csv_path.read_text().splitlines()) - 1 >= sent[0]:
                 break
             threading.Event().wait(0.05)
