@@ -143,11 +143,16 @@ class SortieMetrics:
             return None
         return _finite_or_none(per_fuel(self.true_rmse[0] - self.true_rmse[-1], self.fuel_lb))
 
+    def cards_done_by(self, fuel_lb: np.ndarray | float) -> np.ndarray:
+        """How many planner cards were finished within fuel_lb of planner fuel (elementwise):
+        the index into true_rmse / [U0, *u] of the state the sortie was in by then."""
+        burned = np.concatenate([[0.0], np.cumsum(self.fuel)])
+        return np.searchsorted(burned, np.asarray(fuel_lb, float) + 1e-9, side="right") - 1
+
     def at_fuel(self, fuel_lb: float) -> tuple[float, float | None]:
         """(dU, true RMSE) after the last planner card finished within fuel_lb of planner
         fuel: what the sortie had bought with that much (equal-fuel comparisons)."""
-        burned = np.concatenate([[0.0], np.cumsum(self.fuel)])
-        at = int(np.searchsorted(burned, fuel_lb + 1e-9, side="right")) - 1
+        at = int(self.cards_done_by(fuel_lb))
         rmse = self.true_rmse[at] if self.has_truth else None
         return float(sum(self.du[:at])), rmse
 

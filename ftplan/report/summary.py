@@ -73,22 +73,22 @@ def load_metrics(
     return out
 
 
-def _at_common(m: SortieMetrics, metric: str, common_fuel: float | None) -> float | None:
+def _at_common(m: SortieMetrics, metric: str, at_lb: float | None) -> float | None:
     """The per-lb metrics at the setting's common fuel F: dU(F) / F and
     (RMSE after the baseline - RMSE(F)) / F, where X(F) is after the last card done by F."""
-    if common_fuel is None or common_fuel <= 0 or m.k == 0:
+    if at_lb is None or at_lb <= 0 or m.k == 0:
         return None
-    du, rmse = m.at_fuel(common_fuel)
+    du, rmse = m.at_fuel(at_lb)
     if metric == "dU_per_fuel_at_common":
-        return du / common_fuel
-    if rmse is None or m.true_rmse[0] is None:
+        return du / at_lb
+    if rmse is None:  # no truth (then true_rmse[0] is None too)
         return None
-    return (m.true_rmse[0] - rmse) / common_fuel
+    return (m.true_rmse[0] - rmse) / at_lb
 
 
-def _metric_value(m: SortieMetrics, metric: str, common_fuel: float | None = None) -> float | None:
+def _metric_value(m: SortieMetrics, metric: str, at_lb: float | None = None) -> float | None:
     if metric.endswith("_at_common"):
-        return _at_common(m, metric, common_fuel)
+        return _at_common(m, metric, at_lb)
     return {
         "dU_tot": m.du_tot,
         "dU_per_fuel": m.du_per_fuel,
@@ -134,21 +134,18 @@ def _groups(metrics: Sequence[SortieMetrics]) -> dict[str, list[SortieMetrics]]:
     return out
 
 
-def common_fuel(metrics: Sequence[SortieMetrics]) -> dict[str, float | None]:
-    """Group -> the least planner fuel any sortie of its setting (profile and budget) burned:
-    the fuel every policy of the setting had spent, so their gains can be set side by side
-    (a sortie that stopped early, e.g. at the card cap, is not credited with a small
-    denominator)."""
-    by_setting: dict[str, list[float]] = {}
-    for m in metrics:
-        if m.k > 0:
-            by_setting.setdefault(_setting(m), []).append(m.fuel_lb)
-    groups = _groups(metrics)
-    out: dict[str, float | None] = {}
-    for g, ms in groups.items():
-        fuels = by_setting.get(_setting(ms[0]), []) if ms else []
-        out[g] = min(fuels) if fuels else None
-    return out
+def common_fuel(groups: dict[str, list[SortieMetrics]]) -> dict[str, float | None]:
+    """Group (of _groups) -> the least planner fuel any sortie of its setting (profile and
+    budget) burned: the fuel every policy of the setting had spent, so their gains can be set
+    side by side (a sortie that stopped early, e.g. at the card cap, is not credited with a
+    small denominator)."""
+    least: dict[str, float] = {}
+    for ms in groups.values():
+        for m in ms:
+            if m.k > 0:
+                s = _setting(m)
+                least[s] = min(least.get(s, math.inf), m.fuel_lb)
+    return {g: least.get(_setting(ms[0])) for g, ms in groups.items()}
 
 
 def group_of(metrics: Sequence[SortieMetrics]) -> dict[str, str]:
@@ -191,8 +188,7 @@ def fuel_curves(ms: Sequence[SortieMetrics]) -> dict[str, list[float | None]]:
     axis = np.arange(0.0, min(m.fuel_lb for m in done) + 1e-9, FUEL_STEP_LB)
     rmse, unc = [], []
     for m in done:
-        burned = np.concatenate([[0.0], np.cumsum(m.fuel)])
-        at = np.searchsorted(burned, axis, side="right") - 1  # last card finished by then
+        at = m.cards_done_by(axis)
         unc.append(np.concatenate([[1.0], np.asarray(m.u) / m.u0])[at])
         if m.has_truth:
             rmse.append(np.asarray(m.true_rmse, float)[at])
@@ -211,7 +207,7 @@ def summarize(metrics: Sequence[SortieMetrics]) -> dict[str, Any]:
     """The --json structure of issue 4 section 4 (plus curves, sd of true RMSE, t and df)."""
     policies: dict[str, Any] = {}
     by_policy = _groups(metrics)
-    common = common_fuel(metrics)
+    common = common_fuel(by_policy)
     for p, ms in by_policy.items():
         row: dict[str, Any] = {"n": len(ms), "name": group_name(p), "common_fuel_lb": common[p]}
         for metric, key in (
