@@ -87,8 +87,9 @@ def save_belief_file(belief: GPBelief, path: Path) -> None:
 
 
 def load_belief(path: Path) -> GPBelief:
-    cached = _BELIEF_CACHE.get(Path(path).absolute())
-    if cached is not None and cached[0] == _stat_key(Path(path).absolute()):
+    where = Path(path).absolute()
+    cached = _BELIEF_CACHE.get(where)
+    if cached is not None and cached[0] == _stat_key(where):
         return cached[1].copy()  # a copy: the caller may condition it further
     read_npz(path, ("x", "y", "length_scales"))  # one-line error for a missing/corrupt file
     try:
