@@ -70,6 +70,7 @@ gp:                                # Sec. IV-C
   max_iterations: 2000             # ftplan
   jitter: [0.0, 1.0e-10, 1.0e-8, 1.0e-6]  # ftplan: Cholesky jitter escalation
   max_fit_points: 0                # ftplan: hyperparameters on at most N points (0 = all)
+  train_stride: 1                  # ftplan: GP trained on every k-th 5 Hz sample of a maneuver (1 = all)
   # ftplan knobs below hold the paper's behaviour here; configs/profiles/ftplan.yaml changes them.
   scaling: data                    # data: min-max of the baseline (Sec. IV-C); envelope: aircraft envelope ranges
   fit_noise: false                 # false: sigma_n^2 held at noise_variance; true: fitted by either optimizer

@@ -102,6 +102,10 @@ class GPSettings:
     # stride through the data (0 = all, the paper's way); the posterior still uses them all.
     # Real 5 Hz records hold thousands of highly correlated samples.
     max_fit_points: int = field(default=0, metadata=value_range(0, None))
+    # ftplan (issue 9): condition the GP on every k-th sample of a maneuver's recording (1 = all
+    # of the 5 Hz samples, the paper's way); samples 0.2 s apart within one maneuver are nearly
+    # the same state, so n (and the O(n^2) / O(n^3) belief work) shrinks k-fold
+    train_stride: int = field(default=1, metadata=value_range(1, 50))
     scaling: str = "data"
     fit_noise: bool = False
     noise_variance_floor: float = field(default=1e-6, metadata=value_range(0.0, None, open_lo=True))

@@ -329,3 +329,29 @@ def test_nelder_mead_noise_fit_stops_at_the_configured_floor(settings) -> None:
     free = fitted_noise(1e-10)
     assert free < 1e-5  # the data want less noise than the floor below allows ...
     assert fitted_noise(1e-5) == pytest.approx(1e-5, rel=0.02)  # ... so it binds
+
+
+def test_ftplan_refit_takes_hyperparameters_from_an_even_stride_of_300(ftplan_settings) -> None:
+    """gp.max_fit_points (ftplan: 300): a refit at n = 700 sees 300 evenly spaced points only,
+    the posterior all 700 (issue 9: all-data refits at large n overfit the grid's truth)."""
+    assert ftplan_settings.gp.max_fit_points == 300
+    rng = np.random.default_rng(11)
+    x = _states(rng, 700)
+    mean = morelli_mean_from_settings(ftplan_settings)
+    y = mean(x) + 0.3 * np.sin(4 * x[:, 6]) * x[:, 0] + rng.normal(0, 0.01, 700)
+    start = GPBelief.fit(x[:200], y[:200], ftplan_settings)
+    seen = np.unique(np.linspace(0, 699, 300).round().astype(int))  # even stride, both ends
+    unseen = np.setdiff1d(np.arange(700), seen)
+    y_other = y.copy()
+    y_other[unseen] += rng.normal(0, 0.05, unseen.size)  # changes only what the fit must not see
+    a = GPBelief.fit(x, y, ftplan_settings, start=start)
+    b = GPBelief.fit(x, y_other, ftplan_settings, start=start)
+    np.testing.assert_array_equal(a.kernel.length_scales, b.kernel.length_scales)
+    assert a.kernel.signal_variance == b.kernel.signal_variance
+    assert a.noise_variance == b.noise_variance
+    assert a.n == b.n == 700  # the posterior conditions on every point
+    assert np.abs(a.predict(x[unseen[:20]])[0] - b.predict(x[unseen[:20]])[0]).max() > 1e-3
+    # all 700 points (the base value 0) give other hyperparameters
+    every = dataclasses.replace(ftplan_settings.gp, max_fit_points=0)
+    c = GPBelief.fit(x, y_other, dataclasses.replace(ftplan_settings, gp=every), start=start)
+    assert not np.array_equal(c.kernel.length_scales, b.kernel.length_scales)

@@ -30,6 +30,16 @@ gp:
   # the posterior is conditioned exactly with the hyperparameters held. Its cost in true RMSE and
   # 2-sigma coverage is measured in docs/planning-experiment.md.
   refit_growth: 0.25
+  # A refit fits the hyperparameters on at most 300 points, an even stride through the data (the
+  # posterior still conditions on all of them). In the 1500-lb sorties true RMSE drifted up late
+  # (greedy 0.0095 -> 0.013) at the refit updates alone (seeds 0-7, all policies, n > 600: +0.0003
+  # to +0.0005 per refit, ~0 per update between them): n grows to ~2,500 with 5 Hz samples of a
+  # cheap card flown again and again, and the all-data MAP, priors outweighed, shortened the alpha
+  # length scale (1.0 -> 0.83) and stretched Mach's and qbar's (0.31 -> 0.70), which extrapolate
+  # worse into the 79% of the grid no card reaches. 300 points (~the baseline's 240) keep the
+  # priors' weight. Chosen on seeds 20-21 (1500 lb, greedy and mcts, end true RMSE 0.0116 -> 0.0095,
+  # coverage 0.89 -> 0.91), confirmed by refitting seeds 0-7's flown data (docs/planning-experiment.md).
+  max_fit_points: 300
 cost_model:                         # issue 8: predict what the aircraft really does and burns
   fuel_flow: power                  # flow follows thrust demand: climb at constant Mach, g
   engine_lag_s: 2.0                 # the stand-in's flow trails throttle by ~2 s (spool-up)

@@ -66,6 +66,14 @@ def training_data(tel: Telemetry, settings: Settings) -> tuple[np.ndarray, np.nd
     return x[ok], cm[ok], str(method)
 
 
+def gp_training_data(tel: Telemetry, settings: Settings) -> tuple[np.ndarray, np.ndarray, str]:
+    """training_data thinned to every gp.train_stride-th complete sample (the first kept): what
+    the GP is fitted and conditioned on. Validation keeps whole time histories (training_data)."""
+    x, y, method = training_data(tel, settings)
+    k = settings.gp.train_stride
+    return x[::k], y[::k], method
+
+
 def last_fuel_and_mach(sortie: Sortie, before: int | None = None) -> tuple[float, float] | None:
     """Fuel and Mach at the last row of the newest recording (optionally before index)."""
     slots = [s for s in sortie.slots() if s.recorded and (before is None or s.index < before)]

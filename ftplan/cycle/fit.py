@@ -14,7 +14,7 @@ from ftplan.acquisition import evaluation_grid, grid_weights, weighted_uncertain
 from ftplan.belief.gp import GPBelief
 from ftplan.calibration import GridCalibration, belief_calibration
 from ftplan.cycle.cost import fit_models
-from ftplan.cycle.data import clean_telemetry, grid_truth, training_data
+from ftplan.cycle.data import clean_telemetry, gp_training_data, grid_truth
 from ftplan.cycle.plan import candidates
 from ftplan.fileio import now_iso
 from ftplan.metrics import grid_rmse, weighted_rmse
@@ -46,7 +46,7 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     tels = [clean_telemetry(s, sortie.settings) for s in baseline]
     settings = sortie.settings
     models = fit_models(sortie, baseline, tels, "fit-baseline")
-    parts = [training_data(t, settings) for t in tels]
+    parts = [gp_training_data(t, settings) for t in tels]
     x = np.vstack([p[0] for p in parts])
     y = np.concatenate([p[1] for p in parts])
     belief = GPBelief.fit(x, y, settings)

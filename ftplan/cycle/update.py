@@ -14,7 +14,12 @@ from ftplan.acquisition import weighted_uncertainty
 from ftplan.belief.gp import GPBelief
 from ftplan.calibration import HeldOutCheck, belief_calibration, heldout_check
 from ftplan.cycle.cost import predicted_vs_flown, refit_on_flown
-from ftplan.cycle.data import last_fuel_and_mach, recording_source, telemetry, training_data
+from ftplan.cycle.data import (
+    gp_training_data,
+    last_fuel_and_mach,
+    recording_source,
+    telemetry,
+)
 from ftplan.cycle.status import baseline_card
 from ftplan.debrief import Debrief, flight_quality
 from ftplan.errors import SortieError
@@ -49,7 +54,7 @@ def update(sortie: Sortie, accept_partial: bool = False) -> Debrief:
     )
     d = dataclasses.replace(d, **acceptance.debrief_fields(cleaned, found))
     if slot.kind == "planned":
-        d = _condition(sortie, d, *training_data(tel, sortie.settings))
+        d = _condition(sortie, d, *gp_training_data(tel, sortie.settings))
         d = dataclasses.replace(d, **predicted_vs_flown(sortie, slot, tel, d))
         if sortie.settings.cost_model.refit:  # ftplan: cost models learn from every card
             sortie.model.save_models(refit_on_flown(sortie))
