@@ -218,11 +218,17 @@ def test_queue_is_bounded_and_keeps_the_newest(sender) -> None:
 
 
 class FlakySocket:
-    """recvfrom raises a socket error, then delivers one packet, then stops the listener."""
+    """recvfrom raises a socket error, then delivers one packet, then stops the listener. Its
+    fileno is a socket that always reads ready, so the listener's select passes to recvfrom."""
 
     def __init__(self, lis: Listener) -> None:
         self.lis = lis
         self.calls = 0
+        self._ready, self._feed = socket.socketpair()
+        self._feed.send(b"x")
+
+    def fileno(self) -> int:
+        return self._ready.fileno()
 
     def recvfrom(self, bufsize: int) -> tuple[bytes, tuple[str, int]]:
         self.calls += 1
@@ -237,6 +243,7 @@ class FlakySocket:
 def test_socket_errors_are_survived() -> None:
     lis = Listener(LOOP, 0)
     lis._sock = FlakySocket(lis)  # type: ignore[assignment]
+    lis._wake_r, lis._wake_w = socket.socketpair()  # what start() makes; never woken here
     lis._monitor.started(time.monotonic())
     lis._run()  # synchronously: returns only because the fake stops it
     link = lis.link()
@@ -317,3 +324,13 @@ def test_listener_can_be_stopped_and_started_again(sender) -> None:
         assert frame is not None and frame["alt_ft"] == k
         lis.stop()
     assert lis.link().frames == 2 and not lis.running
+
+
+def test_stop_wakes_the_thread_instead_of_waiting_out_the_poll() -> None:
+    # With a 10 s poll, a stop that waited for the socket timeout would take ~10 s.
+    lis = Listener(LOOP, 0, poll_s=10.0).start()
+    time.sleep(0.1)  # the thread is in its select
+    t0 = time.monotonic()
+    lis.stop()
+    assert time.monotonic() - t0 < 5.0
+    assert not lis.running

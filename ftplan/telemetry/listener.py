@@ -20,6 +20,7 @@ import errno
 import logging
 import math
 import queue
+import select
 import socket
 import threading
 import time
@@ -104,6 +105,8 @@ class Listener:
         self._cb_lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._wake_r: socket.socket | None = None  # stop() -> thread wake-up pair (start())
+        self._wake_w: socket.socket | None = None
         self._sock: socket.socket | None = None
         self._allowed: frozenset[str] | None = None
         self._t0 = 0.0
@@ -172,6 +175,9 @@ class Listener:
             raise ListenerError(f"cannot listen on {where}: {e.strerror or e}") from None
         sock.settimeout(self.poll_s)
         self._sock = sock
+        # stop() writes a byte here so the thread's select wakes at once instead of at the
+        # next poll timeout (the stand-in opens a listener per card: 0.2 s each added up)
+        self._wake_r, self._wake_w = socket.socketpair()
         self._monitor.port = sock.getsockname()[1]
         self._stop.clear()
         self._t0 = time.monotonic()
@@ -192,8 +198,12 @@ class Listener:
         if self._thread is None:
             return
         self._stop.set()
+        with contextlib.suppress(OSError):
+            self._wake_w.send(b"\0")
         self._thread.join(timeout=max(2.0, 5 * self.poll_s))
         self._thread = None
+        self._wake_r.close()
+        self._wake_w.close()
         self._rref.unsubscribe()  # after the thread: the socket is ours alone now
         if self._sock is not None:
             self._sock.close()
@@ -268,9 +278,12 @@ class Listener:
                 self._last_tick = now
                 self._tick(now)
             try:
+                ready, _, _ = select.select([sock, self._wake_r], [], [], self.poll_s)
+                if not ready or self._wake_r in ready:
+                    continue  # silence (link() reports stale/lost), or stop() woke us
                 data, addr = sock.recvfrom(bufsize)
             except TimeoutError:
-                continue  # silence: keep waiting, link() reports stale/lost
+                continue
             except OSError as e:
                 if self._stop.is_set():
                     break
