@@ -6,6 +6,8 @@ radians and rad/s, pounds of fuel and lb/s. Convert at the edges with the consta
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 # --- unit conversions (one place for units)
@@ -60,6 +62,15 @@ def density_slugft3(h_ft: float | np.ndarray) -> np.ndarray:
 def speed_of_sound_fps(h_ft: float | np.ndarray) -> np.ndarray:
     t, _ = _isa_si(np.asarray(h_ft) * M_PER_FT)
     return np.sqrt(_GAMMA * _R * t) * FT_PER_M
+
+
+def speed_of_sound_fps_scalar(h_ft: float) -> float:
+    """speed_of_sound_fps for one altitude, without numpy's per-call overhead (the climb
+    synthesis asks once per sample of every candidate, ~650,000 times a sortie); the same
+    operations in the same order, so the same bits."""
+    h = h_ft * M_PER_FT
+    t = _T0 - _L * h if h <= _H_TROP else _T_TROP
+    return math.sqrt(_GAMMA * _R * t) * FT_PER_M
 
 
 def true_airspeed_fps(mach: float | np.ndarray, h_ft: float | np.ndarray) -> np.ndarray:

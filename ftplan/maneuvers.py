@@ -24,6 +24,7 @@ from ftplan.atmosphere import (
     density_slugft3,
     dynamic_pressure_psf,
     speed_of_sound_fps,
+    speed_of_sound_fps_scalar,
 )
 from ftplan.maneuver import Maneuver as Maneuver  # re-exported: its home is ftplan/maneuver.py
 
@@ -187,7 +188,7 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
     # changes ~0.1% per 100 ft of climb, less than a sample's worth)
     g_sub = commanded_g(m, flight, t[:-1, None] + (np.arange(_SUBSTEPS) + 0.5) * dt).tolist()
     for i in range(1, t.size):
-        v = m.mach * float(speed_of_sound_fps(h))
+        v = m.mach * speed_of_sound_fps_scalar(h)
         for gi in g_sub[i - 1]:
             gam += G0_FPS2 * (gi - math.cos(gam)) / v * dt
             h += v * math.sin(gam) * dt
