@@ -59,9 +59,11 @@ class ModelState:
 # The beliefs this process saved last, by file: (inode, mtime, size) when written, and the
 # belief. A sortie's update saves model/gp.npz and its plan loads it straight back; loading
 # refactorises K (O(n^3), ~0.3 s at n = 2,500). Only a belief whose factor is what loading would
-# compute (GPBelief.fresh: fitted or refitted, not block-extended) is kept, so a cache hit gives
-# bit for bit what reading the file would; any other change to the file (a new inode, size or
-# mtime) misses. Two entries: a campaign worker flies one sortie at a time.
+# compute (GPBelief.fresh: fitted or refitted, not block-extended) is kept, and so is a belief
+# just read from the file (the next step reads the same file: plan after update, update after
+# plan), so a cache hit gives bit for bit what reading the file would; any other change to the
+# file (a new inode, size or mtime) misses. Two entries: a campaign worker flies one sortie at
+# a time.
 _BELIEF_CACHE: dict[Path, tuple[tuple[int, int, int], GPBelief]] = {}
 _BELIEF_CACHE_SIZE = 2
 
@@ -81,9 +83,14 @@ def save_belief_file(belief: GPBelief, path: Path) -> None:
     belief.to_npz(path)
     key = _stat_key(path)
     if belief.fresh and key is not None:
-        _BELIEF_CACHE[path] = (key, belief.copy())
-        while len(_BELIEF_CACHE) > _BELIEF_CACHE_SIZE:
-            _BELIEF_CACHE.pop(next(iter(_BELIEF_CACHE)))
+        _remember(path, key, belief)
+
+
+def _remember(path: Path, key: tuple[int, int, int], belief: GPBelief) -> None:
+    _BELIEF_CACHE.pop(path, None)
+    _BELIEF_CACHE[path] = (key, belief.copy())
+    while len(_BELIEF_CACHE) > _BELIEF_CACHE_SIZE:
+        _BELIEF_CACHE.pop(next(iter(_BELIEF_CACHE)))
 
 
 def load_belief(path: Path) -> GPBelief:
@@ -92,10 +99,14 @@ def load_belief(path: Path) -> GPBelief:
     if cached is not None and cached[0] == _stat_key(where):
         return cached[1].copy()  # a copy: the caller may condition it further
     read_npz(path, ("x", "y", "length_scales"))  # one-line error for a missing/corrupt file
+    key = _stat_key(where)
     try:
-        return GPBelief.from_npz(path)
+        belief = GPBelief.from_npz(path)
     except FtplanError as e:
         raise SortieError(str(e)) from None
+    if key is not None and key == _stat_key(where):  # what was read is what is there now
+        _remember(where, key, belief)
+    return belief
 
 
 class ModelStore:

@@ -76,6 +76,25 @@ def test_store_belief_cache_gives_what_reading_the_file_gives(settings, tmp_path
     assert load_belief(path).n == 50
 
 
+def test_store_keeps_a_belief_it_read_for_the_next_read(settings, tmp_path, monkeypatch) -> None:
+    # update saves an extended belief, plan reads it, the next update reads it again: the
+    # second read is a hit, bit for bit the first, and does not refactorise
+    path = Path(tmp_path) / "gp.npz"
+    x, y = _data(120)
+    belief = GPBelief.from_settings(x[:100], y[:100], settings, LS, 0.7).add_data(x[100:], y[100:])
+    save_belief_file(belief, path)
+    reads = []
+    real = GPBelief.from_npz.__func__
+    monkeypatch.setattr(
+        GPBelief, "from_npz", classmethod(lambda c, p: reads.append(p) or real(c, p))
+    )
+    first, second = load_belief(path), load_belief(path)
+    assert len(reads) == 1 and first is not second
+    np.testing.assert_array_equal(first.cholesky, second.cholesky)
+    first.add_data(*_data(5, seed=8))  # conditioning a copy leaves the cached one alone
+    assert load_belief(path).n == 120 and len(reads) == 1
+
+
 def test_yaml_cache_is_exact_and_returns_copies(tmp_path) -> None:
     p = tmp_path / "card.yaml"
     p.write_text("mach: 0.5\nlist: [1, 2]\n")
