@@ -80,6 +80,34 @@ class _NoAliasLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
 
+# libyaml's parser, when PyYAML was built with it: ~5x faster than the pure-Python one on
+# ftplan's files (a 128-sortie report parses ~9,000 of them), same SafeConstructor, same values.
+# Its composer is C, so aliases are refused, and nesting bounded, by a token scan before it runs.
+_CLoader: Any = getattr(yaml, "CSafeLoader", None)
+_MAX_DEPTH = 200  # ftplan writes at most ~5 levels; the pure-Python loader stops at ~1,000
+_OPEN = (
+    yaml.BlockMappingStartToken,
+    yaml.BlockSequenceStartToken,
+    yaml.FlowMappingStartToken,
+    yaml.FlowSequenceStartToken,
+)
+_CLOSE = (yaml.BlockEndToken, yaml.FlowMappingEndToken, yaml.FlowSequenceEndToken)
+
+
+def _c_load(text: str) -> Any:
+    depth = 0
+    for tok in yaml.scan(text, Loader=_CLoader):
+        if isinstance(tok, (yaml.AnchorToken, yaml.AliasToken)):
+            raise _AliasRefused(f"line {tok.start_mark.line + 1}")
+        if isinstance(tok, _OPEN):
+            depth += 1
+            if depth > _MAX_DEPTH:
+                raise RecursionError
+        elif isinstance(tok, _CLOSE):
+            depth -= 1
+    return yaml.load(text, Loader=_CLoader)  # noqa: S506 - libyaml's SafeLoader
+
+
 # The last parse of each file, keyed by its exact bytes: a sortie's cycle re-reads every card
 # and debrief at each step (O(k^2) parses over a 60-card fuel-budgeted sortie, ~13% of its
 # time, measured); reading the bytes is cheap, parsing them is not. A hit needs the same bytes,
@@ -109,6 +137,8 @@ def _parse_yaml(path: str | Path, data: bytes) -> Any:
     except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: not a text file (not UTF-8 at byte {e.start})") from None
     try:
+        if _CLoader is not None:
+            return _c_load(text)
         return yaml.load(text, Loader=_NoAliasLoader)  # noqa: S506 - a SafeLoader subclass
     except _AliasRefused as e:
         raise ConfigError(

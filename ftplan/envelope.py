@@ -167,13 +167,27 @@ def envelopes_for(
     """Per-sortie maps for one sortie, else one map per policy; `policies` maps the sortie
     names to report (those with metrics) to their policy. A sortie whose model or telemetry
     cannot be read is left out of the maps and named in `skipped`."""
+    return envelope_sets(paths, policies, (fine,), skipped)[fine]
+
+
+def envelope_sets(
+    paths: Iterable[str | Path],
+    policies: dict[str, str],
+    fines: Sequence[bool],
+    skipped: list[str] | None = None,
+) -> dict[bool, list[EnvelopeMap]]:
+    """envelopes_for at each resolution in `fines` (coarse text map, fine figure map) from one
+    read of each sortie: reading a sortie's belief refactorises its K."""
     with one_blas_thread():  # one ~10^3 Cholesky per sortie: threads only thrash (measured 2x)
-        return _envelopes(list(paths), policies, fine, skipped)
+        return _envelopes(list(paths), policies, fines, skipped)
 
 
 def _envelopes(
-    paths: list[str | Path], policies: dict[str, str], fine: bool, skipped: list[str] | None
-) -> list[EnvelopeMap]:
+    paths: list[str | Path],
+    policies: dict[str, str],
+    fines: Sequence[bool],
+    skipped: list[str] | None,
+) -> dict[bool, list[EnvelopeMap]]:
     from ftplan.report import find_sorties
     from ftplan.sortie import Sortie
 
@@ -186,17 +200,23 @@ def _envelopes(
         except SortieError as e:
             if skipped is not None:
                 skipped.append(f"{p.name}: envelope map: {e}")
+    out: dict[bool, list[EnvelopeMap]] = {fine: [] for fine in fines}
     if not loaded:
-        return []
-    # one set of axes for all, so that a policy's maps can be averaged and policies compared
-    mach, alpha = axes_for(loaded[0][0].settings, fine, [t for *_, ts in loaded for t in ts])
-    maps: dict[str, list[EnvelopeMap]] = {}
-    for s, st, ts in loaded:
-        sigma = sigma_map(st.belief, s.settings, st.models, mach, alpha)
-        maps.setdefault(policies[s.name], []).append(EnvelopeMap(s.name, mach, alpha, sigma, ts))
-    if len(loaded) == 1:
-        return maps[policies[loaded[0][0].name]]
-    return [policy_envelope(pol, ms) for pol, ms in maps.items()]
+        return out
+    for fine in fines:
+        # one set of axes for all, so that a policy's maps can be averaged and policies compared
+        mach, alpha = axes_for(loaded[0][0].settings, fine, [t for *_, ts in loaded for t in ts])
+        maps: dict[str, list[EnvelopeMap]] = {}
+        for s, st, ts in loaded:
+            sigma = sigma_map(st.belief, s.settings, st.models, mach, alpha)
+            maps.setdefault(policies[s.name], []).append(
+                EnvelopeMap(s.name, mach, alpha, sigma, ts)
+            )
+        if len(loaded) == 1:
+            out[fine] = maps[policies[loaded[0][0].name]]
+        else:
+            out[fine] = [policy_envelope(pol, ms) for pol, ms in maps.items()]
+    return out
 
 
 # --------------------------------------------------------------------------- rendering
@@ -329,5 +349,8 @@ def write_report_envelopes(paths: Iterable[str | Path], report: Any, out: str | 
     """The envelope figures of a built report (fine maps of the same sorties / policies)."""
     from ftplan.report import group_of
 
-    groups = group_of(report.metrics)  # the report's rows: policy, or profile/policy
-    return write_envelope_figures(envelopes_for(list(paths), groups, fine=True), out)
+    fine = report.fine_envelopes  # built with the report (build_report(figures=True))
+    if not fine:
+        groups = group_of(report.metrics)  # the report's rows: policy, or profile/policy
+        fine = envelopes_for(list(paths), groups, fine=True)
+    return write_envelope_figures(fine, out)

@@ -74,7 +74,7 @@ def report(
     if short_period:
         _report_short_period(sortie_dirs, figures, json_out)
         return
-    rep = build_report(sortie_dirs)
+    rep = build_report(sortie_dirs, figures=figures is not None)
     for line in rep.skipped:
         typer.echo(f"ftplan: skipped {line}", err=True)
     paths = write_figures(rep.summary, figures) if figures is not None else []
@@ -198,7 +198,7 @@ def campaign(
     wall = time.monotonic() - t0
     for name, msg in result.failures:  # typer.echo: rich would wrap a long path mid-message
         typer.echo(f"ftplan: sortie {name} failed: {' '.join(msg.split())}", err=True)
-    rep = build_report(result.sortie_dirs)
+    rep = build_report(result.sortie_dirs, figures=True)
     figs = write_figures(rep.summary, out_dir / "figures")
     from ftplan.envelope import write_report_envelopes  # issue 11
 

@@ -17,7 +17,7 @@ from rich.console import Console, Group
 from rich.text import Text
 
 from ftplan import prediction
-from ftplan.envelope import envelope_text, envelopes_for
+from ftplan.envelope import envelope_sets, envelope_text
 from ftplan.metrics import SortieMetrics
 from ftplan.report.figures import write_figures
 from ftplan.report.summary import (
@@ -70,6 +70,7 @@ class Report:
     summary: dict[str, Any]
     skipped: tuple[str, ...] = ()
     envelopes: tuple[Any, ...] = ()  # ftplan.envelope.EnvelopeMap per sortie / per policy
+    fine_envelopes: tuple[Any, ...] = ()  # the same at figure resolution (figures=True)
 
     def renderables(self) -> list[Any]:
         maps = [Text(envelope_text(e)) for e in self.envelopes]
@@ -101,16 +102,19 @@ class _Null:
         pass
 
 
-def build_report(paths: Iterable[str | Path]) -> Report:
+def build_report(paths: Iterable[str | Path], figures: bool = False) -> Report:
+    """The report of the sorties in `paths`; with figures also the fine envelope maps for
+    write_report_envelopes, from the same read of each sortie."""
     paths = list(paths)
     skipped: list[str] = []
     metrics = load_metrics(paths, skipped)
     # envelope maps (issue 11): per sortie for one, per policy for many
-    envs = envelopes_for(paths, group_of(metrics), skipped=skipped)
+    sets = envelope_sets(paths, group_of(metrics), (False, True) if figures else (False,), skipped)
+    envs = sets[False]
     summary = summarize(metrics)
     summary["prediction"] = prediction.summarize_prediction(metrics, group_of(metrics))
     summary["skipped"] = skipped
     order = list(summary["policies"])  # policy maps in the tables' order
     envs.sort(key=lambda e: order.index(e.name) if e.kind == "policy" else 0)
     summary["envelope"] = [e.summary() for e in envs]
-    return Report(metrics, summary, tuple(skipped), tuple(envs))
+    return Report(metrics, summary, tuple(skipped), tuple(envs), tuple(sets.get(True, ())))
