@@ -46,8 +46,7 @@ def test_a_replayed_event_records_the_imported_channels_to_float32(
     listener = Listener("127.0.0.1", 0, allow_from=["127.0.0.1"])
     listener.start()
     try:
-        rec = begin_recording(sortie, source="xplane")
-        listener.subscribe(rec.write)
+        rec = begin_recording(sortie, source="xplane", subscribe=listener.subscribe)
         # 120 rows (24 s) at 40x: about 0.6 s, paced like the data so no burst overflows
         sent = replay(extract, MAP, "127.0.0.1", listener.port, ["2"], 40.0, on_event=print)
         deadline = threading.Event()
@@ -78,13 +77,12 @@ def test_fly_source_xplane_records_a_replayed_event(
     sent: list[int] = []
 
     def feed() -> None:
-        for _ in range(200):  # fly opens the recording once its listener is bound
+        # fly opens the recording once its listener is bound; the recording subscribes to the
+        # listener before it creates the file, so from here on no frame is lost
+        for _ in range(200):
             if csv_path.exists():
                 break
             threading.Event().wait(0.05)
-        # the recorder subscribes to the listener just after it creates the file: under load
-        # (CI's 2 cores) a packet sent in between was lost from the count (119 of 120)
-        threading.Event().wait(0.5)
         sent.append(replay(extract, MAP, "127.0.0.1", port, ["20"], 40.0, on_event=print))
         for _ in range(400):  # up to 20 s for the last rows to reach the file under load
             if len(csv_path.read_text().splitlines()) - 1 >= sent[0]:

@@ -127,3 +127,48 @@ def test_standin_driver_says_infeasible_before_the_transition(feasible: bool):
     unchecked = _ScriptedStandIn(feasible)  # `ftplan fly`: no up-front check, nothing said
     StandInDriver(unchecked, print).transition("M")  # type: ignore[arg-type]
     assert unchecked.calls == ["transition"]
+
+
+class _Wire(TelemetrySource):
+    """A source whose frames arrive the instant a consumer subscribes, and then while it flies:
+    the worst timing for a recording that created its file before subscribing."""
+
+    name = "xplane"
+
+    def __init__(self, csv_path, frames: list[dict[str, float]]) -> None:
+        from ftplan.telemetry.listener import Listener
+
+        super().__init__(Listener("127.0.0.1", 0))  # never started: only its link() is read
+        self.csv_path, self.frames = csv_path, frames
+        self.file_at_subscribe: list[bool] = []
+        self._consumers: list = []
+
+    def subscribe(self, callback):
+        self.file_at_subscribe.append(self.csv_path.exists())
+        self._consumers.append(callback)
+        callback(self.frames[0])  # a frame in the gap between subscription and header
+        return lambda: self._consumers.remove(callback)
+
+    def fly(self, rec, limit_s, on_tick):
+        for f in self.frames[1:]:
+            for cb in list(self._consumers):
+                cb(f)
+        return "duration", ()
+
+
+def test_a_recording_subscribes_before_its_file_exists_and_keeps_the_first_frame(
+    tmp_path, settings
+) -> None:
+    """record_card: "telemetry.csv exists" implies "subscribed"; the frame that came before the
+    header follows it, in order, and nothing is left subscribed after the card."""
+    sortie = Sortie.create(tmp_path / "s", "fixed", settings, source="xplane")
+    csv_path = sortie.slot_for(1).telemetry_path
+    frames = [{"time_s": 0.2 * i, "alt_ft": 15000.0 + i} for i in range(6)]
+    source = _Wire(csv_path, frames)
+    summary = source.record_card(sortie, limit_s=1.0)
+    assert source.file_at_subscribe == [False]
+    tel = read_telemetry(csv_path)
+    assert summary.frames == len(tel) == 6
+    assert list(tel["alt_ft"]) == [f["alt_ft"] for f in frames]
+    assert summary.duration_s == pytest.approx(1.0)
+    assert source._consumers == []

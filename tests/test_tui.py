@@ -151,7 +151,7 @@ def test_recording_tap_writes_from_many_threads_and_stops_cleanly():
     tap = RecordingTap()
     rec = _ListRecording()
     tap.on_frame({"time_s": 0.0, "nz_g": 1.0})  # before start: not recorded
-    tap.start(rec)
+    unsubscribe = tap.subscribe(rec.write)
 
     def feed(k: int) -> None:
         for i in range(500):
@@ -162,10 +162,15 @@ def test_recording_tap_writes_from_many_threads_and_stops_cleanly():
         th.start()
     for th in threads:
         th.join()
-    assert tap.stop() is rec
+    assert tap.stop() and not tap.active and not tap.stop()
     tap.on_frame({"time_s": 1e6, "nz_g": 1.0})  # after stop: not recorded
     assert len(rec.rows) == tap.frames == 2000
     assert len(tap.drain()) == 2000 and tap.drain() == []
+    later = _ListRecording()
+    tap.subscribe(later.write)
+    unsubscribe()  # the first recording's unsubscribe does not detach a later one
+    tap.on_frame({"time_s": 2e6, "nz_g": 1.0})
+    assert tap.active and len(later.rows) == 1
 
 
 # --------------------------------------------------------------------------- Pilot helpers

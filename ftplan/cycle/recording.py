@@ -36,8 +36,18 @@ class RecordingSummary:
     link: dict[str, Any] | None = None  # the link during the recording (telemetry/tally.py)
 
 
+Frame = dict[str, float]
+Subscribe = Callable[[Callable[[Frame], None]], Callable[[], None]]
+"""subscribe(write) -> unsubscribe, as Listener.subscribe: write is called for every frame."""
+
+
 class ManeuverRecording:
-    """A maneuver being recorded into its folder. Thread-safe write(); close() or discard()."""
+    """A maneuver being recorded into its folder. Thread-safe write(); close() or discard().
+
+    With subscribe, the recording subscribes its write() before it creates telemetry.csv, so
+    once the file exists every frame reaches it: the frames that come before the header is
+    written are held and written right after it, in order; close() and discard() unsubscribe.
+    """
 
     def __init__(
         self,
@@ -46,6 +56,7 @@ class ManeuverRecording:
         slot: ManeuverSlot,
         source: str,
         link: Callable[[], LinkState] | None = None,
+        subscribe: Subscribe | None = None,
     ) -> None:
         self.sortie = sortie
         self.card = card
@@ -53,13 +64,35 @@ class ManeuverRecording:
         self.source = source
         self.started = now_iso()
         self._lock = threading.Lock()
-        self._recorder = Recorder(slot.telemetry_path, card.maneuver.id)
+        self._recorder: Recorder  # set once telemetry.csv is open
+        self._early: list[Frame] | None = []  # frames that came before it opened; then None
         self._first_t: float | None = None
         self._last_t: float | None = None
         self.summary: RecordingSummary | None = None
         # the listener's counters and state changes during this recording -> recording.yaml
         self.tally = None if link is None else LinkTally(link, lambda: self.elapsed_s)
+        self._unsubscribe = None if subscribe is None else subscribe(self.write)
+        try:
+            self._open(Recorder(slot.telemetry_path, card.maneuver.id))
+        except BaseException:
+            self._detach()
+            raise
         sortie.log("recording_started", index=card.index, source=source)
+
+    def _open(self, recorder: Recorder) -> None:
+        with self._lock:  # a frame arriving now waits, then follows the early ones
+            try:
+                for frame in self._early or ():
+                    recorder.write(frame)
+            except BaseException:
+                recorder.close()
+                raise
+            self._recorder, self._early = recorder, None
+
+    def _detach(self) -> None:
+        unsubscribe, self._unsubscribe = self._unsubscribe, None
+        if unsubscribe is not None:
+            unsubscribe()
 
     @property
     def frames(self) -> int:
@@ -71,11 +104,14 @@ class ManeuverRecording:
             return 0.0
         return self._last_t - self._first_t
 
-    def write(self, frame: dict[str, float]) -> None:
+    def write(self, frame: Frame) -> None:
         with self._lock:
             if self.summary is not None:
                 return  # closed: late frames are not part of this maneuver
-            self._recorder.write(frame)
+            if self._early is not None:
+                self._early.append(frame)
+            else:
+                self._recorder.write(frame)
             t = frame.get("time_s", math.nan)
             if t is not None and math.isfinite(t):
                 self._first_t = t if self._first_t is None else self._first_t
@@ -108,6 +144,7 @@ class ManeuverRecording:
         )
 
     def close(self, reason: str = "stopped", problems: tuple[str, ...] = ()) -> RecordingSummary:
+        self._detach()
         with self._lock:
             if self.summary is not None:
                 return self.summary
@@ -128,6 +165,7 @@ class ManeuverRecording:
 
     def discard(self) -> Path:
         """Close and move the recording aside (kept under discarded/); the card can be re-flown."""
+        self._detach()
         with self._lock:
             self._recorder.close()
             self.summary = self.summary or self._summary("discarded", "", ())
@@ -172,15 +210,17 @@ def begin_recording(
     force: bool = False,
     source: str | None = None,
     link: Callable[[], LinkState] | None = None,
+    subscribe: Subscribe | None = None,
 ) -> ManeuverRecording:
     """Open the next card's telemetry.csv. With force, a recording not yet updated is moved
     aside (never destroyed) and the card is flown again. link: the listener's link(), whose
-    counters during the recording go into recording.yaml."""
+    counters during the recording go into recording.yaml. subscribe: the listener's
+    subscribe(), called before the file is created (so a frame in between is not lost)."""
     if require_fly(sortie, force) is Phase.UPDATE:
         discard_recording(sortie, sortie.slots()[-1])
     card = next_card(sortie)
     slot = sortie.slot_for(card.index)
     try:
-        return ManeuverRecording(sortie, card, slot, source or sortie.source, link)
+        return ManeuverRecording(sortie, card, slot, source or sortie.source, link, subscribe)
     except RecordingError as e:
         raise SortieError(str(e)) from None

@@ -7,6 +7,7 @@ from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any
 
 from ftplan.cycle.recording import (
+    Frame,
     ManeuverRecording,
     RecordingSummary,
     begin_recording,
@@ -21,7 +22,6 @@ from ftplan.telemetry.plausibility import PlausibilityGate
 if TYPE_CHECKING:
     from ftplan.config import Aircraft
 
-Frame = dict[str, float]
 Tick = Callable[[ManeuverRecording, Frame, LinkState], None]
 """on_tick(recording, latest frame, link): about once a second while a source records."""
 
@@ -99,17 +99,17 @@ class TelemetrySource(ABC):
         require_fly(sortie, force)  # before anything is flown
         card = next_card(sortie)
         self.prepare(card)
-        rec = begin_recording(sortie, force=force, source=self.name, link=self.link)
-        unsubscribe = self.subscribe(rec.write)
+        # subscribed before its file exists: every frame after the file appears is recorded
+        rec = begin_recording(
+            sortie, force=force, source=self.name, link=self.link, subscribe=self.subscribe
+        )
         try:
             limit = card.expected_duration_s + 5.0 if limit_s is None else limit_s
             reason, problems = self.fly(rec, limit, on_tick)
         except BaseException:
             rec.close("interrupted")
             raise
-        finally:
-            unsubscribe()
-        summary = rec.close(reason, problems)
+        summary = rec.close(reason, problems)  # unsubscribes
         self.recorded(rec, summary)
         return summary
 

@@ -281,10 +281,9 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
 
     def shutdown(self) -> None:
         """Save any open recording and release the link and the stand-in (idempotent)."""
-        if self.tap.active:
-            rec = self.tap.stop()
+        if self.tap.stop() and self._rec is not None:
             with contextlib.suppress(FtplanError):
-                rec.close("interrupted")
+                self._rec.close("interrupted")
         if self._unsubscribe is not None:
             self._unsubscribe()
             self._unsubscribe = None

@@ -12,16 +12,9 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any, Protocol
 
 from rich.text import Text
 from textual.widgets import Static
-
-
-class Recording(Protocol):
-    """What the tap needs from cycle.begin_recording's ManeuverRecording."""
-
-    def write(self, frame: dict[str, float]) -> None: ...
 
 
 class RecState(StrEnum):
@@ -44,7 +37,7 @@ class RecordingTap:
 
     def __init__(self, buffer_len: int = 20000) -> None:
         self._lock = threading.Lock()
-        self._recording: Recording | None = None
+        self._write: Callable[[dict[str, float]], None] | None = None  # the recording's
         self._t0: float | None = None
         self._points: deque[tuple[float, float]] = deque(maxlen=buffer_len)
         self.frames = 0
@@ -56,10 +49,10 @@ class RecordingTap:
         """Listener callback (listener thread): write if recording, keep the latest frame."""
         with self._lock:
             self.latest = frame
-            if self._recording is None:
+            if self._write is None:
                 return
             try:
-                self._recording.write(frame)
+                self._write(frame)
             except Exception as e:  # a failed write must reach the director, not kill the thread
                 self.error = f"recording write failed: {e}"
                 return
@@ -71,25 +64,34 @@ class RecordingTap:
                 self.last_time_s = t - self._t0
                 self._points.append((self.last_time_s, float(frame.get("nz_g", math.nan))))
 
-    def start(self, recording: Recording) -> None:
+    def subscribe(self, write: Callable[[dict[str, float]], None]) -> Callable[[], None]:
+        """Feed write (a recording's, cycle.begin_recording(subscribe=)) every frame from now
+        on; returns the unsubscribe that stops it (the recording's close() calls it)."""
         with self._lock:
-            self._recording = recording
+            self._write = write
             self._t0 = None
             self._points.clear()
             self.frames = 0
             self.last_time_s = 0.0
             self.error = None
 
-    def stop(self) -> Any:
-        """Detach and return the recording (the caller closes it); None if not recording."""
+        def unsubscribe() -> None:
+            with self._lock:
+                if self._write is write:
+                    self._write = None
+
+        return unsubscribe
+
+    def stop(self) -> bool:
+        """Stop feeding the recording (the caller closes it); whether one was fed."""
         with self._lock:
-            rec, self._recording = self._recording, None
-            return rec
+            was, self._write = self._write is not None, None
+            return was
 
     @property
     def active(self) -> bool:
         with self._lock:
-            return self._recording is not None
+            return self._write is not None
 
     def drain(self) -> list[tuple[float, float]]:
         """(t since recording start, Nz) points since the last drain, for the live plot."""

@@ -41,7 +41,10 @@ class RecordingActions:
 
         try:
             link = None if self.listener is None else self.listener.link
-            rec = cycle.begin_recording(self.sortie, source=self.source, link=link)
+            # the tap feeds the recording from before its file exists: no frame falls between
+            rec = cycle.begin_recording(
+                self.sortie, source=self.source, link=link, subscribe=self.tap.subscribe
+            )
         except FtplanError as e:
             self.notify(str(e), severity="error", timeout=8)
             return
@@ -49,7 +52,6 @@ class RecordingActions:
         self._drops_at_start = dict(link.drops) if link is not None else {}
         self._reopened = False
         self.query_one("#profile", ProfilePlot).clear_flown()
-        self.tap.start(rec)
         self._rec = rec
         self.rec_state = RecState.RECORDING
         self.rec_started = self.clock()
@@ -66,8 +68,8 @@ class RecordingActions:
 
     def stop_recording(self, show_debrief: bool, reason: str = "stopped") -> Any:
         """Detach, close (flush + fsync) and summarise; returns the RecordingSummary."""
-        rec = self.tap.stop()
-        if rec is None:
+        rec = self._rec
+        if not self.tap.stop() or rec is None:
             return None
         self._tick()  # draw the last points
         self.rec_elapsed = self.clock() - (self.rec_started or self.clock())
