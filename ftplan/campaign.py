@@ -27,12 +27,15 @@ import traceback
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ftplan.config import DEFAULT_PROFILE, Settings, load_settings, with_fuel_budget
 from ftplan.errors import ConfigError, FtplanError, SortieError
 from ftplan.fileio import atomic_write_text, move_aside, read_mapping
 from ftplan.sortie import POLICIES, Phase, Sortie
+
+if TYPE_CHECKING:
+    from ftplan.sim.simconfig import SimConfig
 
 CampaignProgress = Callable[[int, int, str], None]
 
@@ -68,14 +71,17 @@ def parse_policies(text: str) -> list[str]:
 
 @dataclass(frozen=True)
 class SortieJob:
+    """One sortie of a campaign. settings and sim are the campaign's snapshot, loaded once in
+    the parent (jobs_for) and pickled to the worker: configs/ is not read again while the
+    campaign runs, so every sortie of a (profile, budget) flies the same config."""
+
     path: str
     policy: str
     seed: int
-    config: str | None
-    planner_maneuvers: int | None
+    settings: Settings
+    sim: SimConfig | None = None  # the stand-in's configs/sim.yaml; None: read it in the worker
     profile: str = DEFAULT_PROFILE
     fuel_budget_lb: float | None = None
-    fuel_reserve_lb: float | None = None
     count_limited: bool = False  # --fuel-budgets none: no budget, whatever the config says
 
 
@@ -105,14 +111,22 @@ def budget_tag(budget_lb: float | None) -> str:
     return "count" if budget_lb is None else f"{budget_lb:g}lb"
 
 
-def _job_settings(job: SortieJob) -> Settings:
-    settings = load_settings(job.config, profile=job.profile)
-    if job.planner_maneuvers is not None:
-        settings = dataclasses.replace(settings, planner_maneuvers=job.planner_maneuvers)
-    if job.count_limited:
+def _job_settings(
+    config: str | Path | None,
+    profile: str,
+    planner_maneuvers: int | None,
+    fuel_budget_lb: float | None,
+    fuel_reserve_lb: float | None,
+    count_limited: bool,
+) -> Settings:
+    """The settings of one (profile, budget) of a campaign: a bad config or budget fails here."""
+    settings = load_settings(config, profile=profile)
+    if planner_maneuvers is not None:
+        settings = dataclasses.replace(settings, planner_maneuvers=planner_maneuvers)
+    if count_limited:
         fb = dataclasses.replace(settings.fuel_budget, budget_lb=None)
         settings = dataclasses.replace(settings, fuel_budget=fb)
-    return with_fuel_budget(settings, job.fuel_budget_lb, job.fuel_reserve_lb)
+    return with_fuel_budget(settings, fuel_budget_lb, fuel_reserve_lb)
 
 
 def fly_sortie(job: SortieJob) -> str:
@@ -128,12 +142,12 @@ def fly_sortie(job: SortieJob) -> str:
         move_aside(path)
         sortie = None
     if sortie is None:
-        sortie = Sortie.create(path, job.policy, _job_settings(job), seed=job.seed, source="sim")
+        sortie = Sortie.create(path, job.policy, job.settings, seed=job.seed, source="sim")
     standin = None
     while (ph := sortie.phase) is not Phase.DONE:
         if ph is Phase.FLY:
             if standin is None:  # one aircraft for the whole sortie: fuel and Mach carry over
-                standin = make_standin(sortie, seed=job.seed)
+                standin = make_standin(sortie, seed=job.seed, sim_cfg=job.sim)
             with StandInSource(standin) as source:
                 source.record_card(sortie)
         elif ph is Phase.UPDATE:
@@ -220,7 +234,12 @@ def jobs_for(
 ) -> list[SortieJob]:
     """Interleave budgets, profiles and policies (run 0 of each, then run 1, ...) so partial
     results stay balanced. With `fuel_budgets` (several sortie kinds) each run's budgeted
-    sorties, the long ones, come first: fewer idle workers at the end."""
+    sorties, the long ones, come first: fewer idle workers at the end.
+
+    The settings of each (profile, budget) and the stand-in's sim config are loaded here, once
+    (a bad config or budget fails here, before anything is flown); every job carries them."""
+    from ftplan.sim.simconfig import load_sim_config
+
     kinds: list[tuple[float | None, bool, str]] = [(fuel_budget_lb, False, "")]
     if fuel_budgets is not None:
         order: list[float | None] = [
@@ -228,16 +247,23 @@ def jobs_for(
         ]
         order += [None] if None in fuel_budgets else []
         kinds = [(b, b is None, f"{budget_tag(b)}-") for b in order]
+    snapshot = {
+        (profile, budget, count): _job_settings(
+            config, profile, planner_maneuvers, budget, fuel_reserve_lb, count
+        )
+        for budget, count, _tag in kinds
+        for profile in profiles
+    }
+    sim = load_sim_config()
     return [
         SortieJob(
             str(out / f"{profile}-{tag}{policy}-{r:02d}"),
             policy,
             seed + r,
-            None if config is None else str(config),
-            planner_maneuvers,
+            snapshot[profile, budget, count],
+            sim,
             profile,
             budget,
-            fuel_reserve_lb,
             count,
         )
         for r in range(runs)
@@ -281,8 +307,6 @@ def run_campaign(
         fuel_reserve_lb,
         fuel_budgets,
     )
-    for job in {(j.profile, j.fuel_budget_lb, j.count_limited): j for j in jobs}.values():
-        _job_settings(job)  # fail fast, in this process, on a bad config or budget
     result = CampaignResult(out)
     own = executor is None
     with contextlib.ExitStack() as stack:

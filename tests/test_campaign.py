@@ -94,3 +94,54 @@ def test_any_executor_and_resume(tmp_path):
     before = csv.stat().st_mtime_ns
     again = run_campaign(out, ["fixed"], 1, planner_maneuvers=1, seed=1, workers=1)
     assert again.sortie_dirs == res.sortie_dirs and csv.stat().st_mtime_ns == before
+
+
+def test_every_sortie_of_a_campaign_has_the_config_snapshot_of_its_start(tmp_path, monkeypatch):
+    """configs/ is read once, when the campaign starts: a config edited while it runs (changed,
+    then left half-written) reaches no sortie. Every sortie's config.yaml is the start's,
+    byte for byte; the jobs cross to the worker as pickles (the process pool's and Dask's way).
+    Each sortie stops right after it is created (no flight needed to see its config)."""
+    import concurrent.futures as cf
+    import pickle
+    import shutil
+
+    import ftplan.sources
+    from ftplan.campaign import run_campaign
+    from ftplan.config import DEFAULT_CONFIG
+    from ftplan.errors import FtplanError
+
+    cfg = tmp_path / "ftplan.yaml"  # its aircraft / coefficient files resolve in configs/
+    shutil.copy(DEFAULT_CONFIG, cfg)
+    text = cfg.read_text()
+    edits = [
+        text.replace("simulations_per_action: 5 ", "simulations_per_action: 9 "),
+        text[: len(text) // 2],  # a partial write
+    ]
+    assert edits[0] != text
+
+    class EditingSerial(cf.Executor):
+        """Runs each job here, from its pickle, editing the config before every job but the
+        first: the sorties are created while configs/ changes under them."""
+
+        def __init__(self) -> None:
+            self.ran = 0
+
+        def submit(self, fn, job):  # type: ignore[override]
+            if self.ran:
+                cfg.write_text(edits[self.ran - 1])
+            self.ran += 1
+            fut: cf.Future = cf.Future()
+            fut.set_result(fn(pickle.loads(pickle.dumps(job))))
+            return fut
+
+    def stop_after_creation(*args, **kwargs):
+        raise FtplanError("stopped after creation")
+
+    monkeypatch.setattr(ftplan.sources, "make_standin", stop_after_creation)
+    res = run_campaign(
+        tmp_path / "c", ["fixed", "greedy", "mcts"], 1, config=cfg, executor=EditingSerial()
+    )
+    assert [why for _, why in res.failures] == ["stopped after creation"] * 3
+    snapshots = {(tmp_path / "c" / name / "config.yaml").read_bytes() for name, _ in res.failures}
+    assert len(snapshots) == 1
+    assert b"simulations_per_action: 5\n" in snapshots.pop()

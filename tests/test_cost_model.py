@@ -239,7 +239,8 @@ def test_sortie_with_the_ftplan_cost_model_records_predicted_vs_flown(tmp_path) 
         base[key] = str(Path(__file__).parents[1] / "configs" / base[key])
     cfg = tmp_path / "ftplan.yaml"
     cfg.write_text(yaml.safe_dump(base))
-    path = fly_sortie(SortieJob(str(tmp_path / "s"), "fixed", 3, str(cfg), 2))
+    settings = dataclasses.replace(load_settings(cfg), planner_maneuvers=2)
+    path = fly_sortie(SortieJob(str(tmp_path / "s"), "fixed", 3, settings))
     sortie = Sortie.load(path)
     aero = read_mapping(sortie.model.dir / "aero.yaml")
     assert aero["lift"]["form"] == "mach_linear" and len(aero["fuel"]["beta"]) == 5

@@ -20,6 +20,7 @@ from ftplan.sources.base import Frame, TelemetrySource, Tick, listener_for
 if TYPE_CHECKING:
     from ftplan.maneuvers import Maneuver
     from ftplan.sim.sender import XPlaneSender
+    from ftplan.sim.simconfig import SimConfig
     from ftplan.sim.standin import FlightResult, StandIn, TransitionResult
 
 
@@ -62,14 +63,21 @@ class StandInDriver:
         self.standin.hold(seconds, self.send)
 
 
-def make_standin(sortie: Sortie, seed: int | None = None, realtime: float | None = None) -> StandIn:
-    """A stand-in that resumes where the sortie's last recording ended (fuel and Mach)."""
+def make_standin(
+    sortie: Sortie,
+    seed: int | None = None,
+    realtime: float | None = None,
+    sim_cfg: SimConfig | None = None,
+) -> StandIn:
+    """A stand-in that resumes where the sortie's last recording ended (fuel and Mach).
+    sim_cfg: the stand-in's settings (default: read configs/sim.yaml now)."""
     from ftplan.sim.standin import StandIn
 
     last = last_fuel_and_mach(sortie)
     n = len([s for s in sortie.slots() if s.recorded])
     return StandIn(
         sortie.settings,
+        sim_cfg,
         seed=sortie.seed * 1000 + n if seed is None else seed,
         fuel_lb=None if last is None else last[0],
         mach=None if last is None else last[1],
