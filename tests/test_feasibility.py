@@ -164,6 +164,50 @@ def test_a_pruned_candidate_is_never_chosen(ftplan_settings, policy):
     assert Rationale.from_dict(json.loads(json.dumps(why.to_dict()))) == why
 
 
+@pytest.mark.parametrize("policy", ["greedy", "fixed"])
+def test_the_rank_counts_only_the_candidates_the_planner_could_choose(ftplan_settings, policy):
+    """The most informative candidate is pruned: the chosen card's J_acq rank is among the 5
+    flyable ones (counted here from the scores), the pruned one has none, and the card says
+    how many were pruned, in the CLI/cockpit why panel and in card.yaml's line alike."""
+    from ftplan.planners.fixed import FixedCard, FixedPlanner
+    from ftplan.presentation import why_of
+
+    problem = _problem(ftplan_settings, {2: "4 g is beyond the 3.0 g full aft stick holds"})
+    cands = _cands(problem)
+    state = PlanningState(mach=0.7, fuel_remaining_lb=4000.0)
+    if policy == "fixed":  # the card flies the pruned candidate, then another
+        planner = FixedPlanner(
+            SearchSettings.from_settings(ftplan_settings),
+            FixedCard((cands[2].maneuver, cands[4].maneuver)),
+        )
+    else:
+        planner = make_planner(policy, ftplan_settings, seed=1)
+    r = planner.choose(problem, state, cands).rationale
+    scores = {c.id: c.j_acq for c in r.candidates}
+    flyable = {k: v for k, v in scores.items() if k != cands[2].maneuver.id}
+    assert len(flyable) == 5 and max(scores, key=scores.get) == cands[2].maneuver.id
+
+    def rank(mid: str) -> str:
+        if mid not in flyable:
+            return "pruned"
+        return f"{1 + sum(v > flyable[mid] for v in flyable.values())}/5"
+
+    why = why_of(r, r.best)
+    rows = dict((label, (a, b)) for label, a, b in why.rows)
+    note = "rank among the 5 flyable; 1 pruned as infeasible"
+    if policy == "fixed":
+        assert rows["rank"][0] == "pruned" and "(pruned)" in why_line(r)
+        assert why.notes[-2].startswith("WARNING predicted infeasible: 4 g")
+        assert why.notes[-1] == note and why_line(r).endswith(note)
+        r = planner.choose(problem, dataclasses.replace(state, step=1), cands).rationale
+        why = why_of(r, r.best)
+        rows = dict((label, (a, b)) for label, a, b in why.rows)
+    assert rows["rank"][0] == rank(r.best)
+    assert f"(rank {rank(r.best)})" in why_line(r)
+    assert rows["rank"][1] == rank(r.runner_up) and "/6" not in why_line(r)
+    assert any(n.startswith(note + " (e.g. ") for n in why.notes)
+
+
 def test_fixed_card_flies_a_pruned_card_and_warns(ftplan_settings):
     problem = _problem(ftplan_settings, {2: "4 g is beyond the 3.0 g full aft stick holds"})
     cands = _cands(problem)

@@ -145,6 +145,8 @@ class Rationale:
         return {c.id: c for c in self.candidates}
 
     def jacq_rank(self) -> dict[str, int]:
-        """Candidate id -> rank by J_acq (1 = highest; ties keep the candidates' order)."""
-        ranked = sorted(self.candidates, key=lambda c: -c.j_acq)
+        """Candidate id -> rank by J_acq among the candidates the planner could choose (1 =
+        highest; ties keep the candidates' order). A pruned candidate has no rank."""
+        pruned = {p.id for p in self.pruned}
+        ranked = sorted((c for c in self.candidates if c.id not in pruned), key=lambda c: -c.j_acq)
         return {c.id: i for i, c in enumerate(ranked, start=1)}

@@ -37,7 +37,7 @@ def why_title(r: Rationale) -> str:
 def why_of(r: Rationale, chosen_id: str) -> Why | None:
     """The why panel of the card whose maneuver is `chosen_id`; None when the rationale has no
     row for it (e.g. a fixed card outside the action space)."""
-    by_id, rank, n = r.by_id(), r.jacq_rank(), len(r.candidates)
+    by_id, rank = r.by_id(), r.jacq_rank()
     chosen = by_id.get(chosen_id)
     if chosen is None:
         return None
@@ -46,12 +46,9 @@ def why_of(r: Rationale, chosen_id: str) -> Why | None:
     def cell(c: CandidateScore | None, key: str, spec: str, unit: str = "") -> str:
         return MISSING if c is None else with_unit(getattr(c, key), spec, unit)
 
-    def place(c: CandidateScore | None) -> str:
-        return MISSING if c is None or c.id not in rank else f"{rank[c.id]}/{n}"
-
     rows = [
         ("J_acq", cell(chosen, "j_acq", ".3g"), cell(runner, "j_acq", ".3g")),
-        ("rank", place(chosen), place(runner)),
+        ("rank", place(rank, chosen), place(rank, runner)),
         ("Q", cell(chosen, "q", ".3g"), cell(runner, "q", ".3g")),
         ("visits", cell(chosen, "n", "d"), cell(runner, "n", "d")),
         ("fuel", cell(chosen, "fuel_lb", ",.0f", "lb"), cell(runner, "fuel_lb", ",.0f", "lb")),
@@ -67,14 +64,23 @@ def why_of(r: Rationale, chosen_id: str) -> Why | None:
     return Why(why_title(r), tuple(rows), tuple(notes))
 
 
+def place(rank: dict[str, int], c: CandidateScore | None) -> str:
+    """A candidate's J_acq rank among the candidates the planner could choose, "k/N" (N
+    counts no pruned candidate: infeasible_notes says how many were), or "pruned"."""
+    if c is None:
+        return MISSING
+    return f"{rank[c.id]}/{len(rank)}" if c.id in rank else "pruned"
+
+
 def infeasible_notes(r: Rationale) -> list[str]:
-    """The fixed card's warning, or how many candidates were pruned and the first reason."""
-    if r.warning:  # flown all the same: the card is the card
-        return [f"WARNING predicted infeasible: {r.warning}"]
-    if not r.pruned:
-        return []
-    p = r.pruned[0]
-    return [f"{len(r.pruned)} pruned as infeasible (e.g. {p.id}: {p.reason})"]
+    """The fixed card's warning; how many candidates were pruned (so not ranked) and, unless
+    the warning says it, the first reason."""
+    notes = [f"WARNING predicted infeasible: {r.warning}"] if r.warning else []
+    if r.pruned:
+        p, ranked = r.pruned[0], len(r.candidates) - len(r.pruned)
+        why = "" if r.warning else f" (e.g. {p.id}: {p.reason})"
+        notes.append(f"rank among the {ranked} flyable; {len(r.pruned)} pruned as infeasible{why}")
+    return notes
 
 
 def card_why(sortie: Sortie, card: Card) -> Why | None:
@@ -107,10 +113,10 @@ def repeat_text(note: RepeatNote) -> str:
 def why_line(r: Rationale) -> str:
     """One line (card.yaml's rationale): the chosen card's J_acq rank (and Q, N for MCTS)
     against the runner-up's."""
-    by_id, rank, n = r.by_id(), r.jacq_rank(), len(r.candidates)
+    by_id, rank = r.by_id(), r.jacq_rank()
 
     def desc(c: CandidateScore) -> str:
-        bits = [f"J_acq {c.j_acq:.3g} (rank {rank[c.id]}/{n})"]
+        bits = [f"J_acq {c.j_acq:.3g} ({'rank ' if c.id in rank else ''}{place(rank, c)})"]
         if c.q is not None:  # MCTS: mean return and visits; lookahead: exact value
             bits.append(f"Q {c.q:.3g}" + ("" if c.n is None else f", N {c.n}"))
         bits.append(f"{c.fuel_lb:.0f} lb")
