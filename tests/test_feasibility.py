@@ -51,7 +51,7 @@ def baseline_models(request, ftplan_settings) -> AeroModels:
 # --------------------------------------------------------------------------- oracles
 
 
-@pytest.mark.parametrize("fuel_lb", [6972.0, 5000.0, 4650.0, 4000.0, 3000.0])
+@pytest.mark.parametrize("fuel_lb", [6972.0, 5000.0, 4650.0, 4000.0, 3000.0, 2000.0])
 def test_verdicts_match_the_standins_own_trim_check(ftplan_settings, baseline_models, fuel_lb):
     """Planner verdicts (fitted models + documented control law, the ftplan profile's
     tolerance) against StandIn.feasible (JSBSim's steady pull-up trim within stick authority)
@@ -59,8 +59,8 @@ def test_verdicts_match_the_standins_own_trim_check(ftplan_settings, baseline_mo
 
     Full internal fuel (6,972 lb, more than a sortie starts with): the stand-in cannot trim
     M0.5 / 3 g and flies it to 2.85-2.91 g; within the 0.1 g tolerance the model may keep it
-    (a miss), nothing else. At 2,000 lb the stand-in's check itself fails M0.6 / 2 g (a JSBSim
-    trim that does not converge while 3-5 g trim and the card flies to its peak): not used."""
+    (a miss), nothing else. At 2,000 lb M0.6 / 2 g trims on the leading-edge flap's switch,
+    which the stand-in's check bridges (f16.holds_pullup)."""
     from ftplan.sim import StandIn
 
     s = ftplan_settings

@@ -201,6 +201,24 @@ def test_true_cm_matches_in_flight_truth(settings: Settings, m07_flight):
     np.testing.assert_allclose(cm, cols["cm_true"], atol=1e-4)
 
 
+def test_a_trim_on_the_leading_edge_flap_switch_is_not_an_infeasible_card(settings: Settings):
+    """M0.6 / 2 g at the 2,000 lb bucket: JSBSim's trim stops at alpha = 5.0 deg, where f16.xml
+    switches the leading-edge flap down, so no steady state exists there; the same aircraft
+    trims 0.05 g either side within stick authority, and the card is feasible. Beyond the
+    envelope (M0.5 / 4 g) the bracket fails too."""
+    from ftplan.sim.f16 import holds_pullup, live_pullup_trim, pullup_trim
+
+    assert pullup_trim(0.6, 15000.0, 2000.0, 2.0) is None  # tabled as failing, and live:
+    assert live_pullup_trim(0.6, 15000.0, 2000.0, 2.0) is None
+    below, above = (live_pullup_trim(0.6, 15000.0, 2000.0, n) for n in (1.95, 2.05))
+    assert below is not None and above is not None
+    assert below.alpha_rad < 0.0873 < above.alpha_rad  # the flap's switch lies in between
+    assert holds_pullup(0.6, 15000.0, 2000.0, 2.0)
+    assert not holds_pullup(0.5, 15000.0, 2000.0, 4.0)
+    card = Maneuver(mach=0.6, gdot_up=0.5, gdot_down=-0.5, g_peak=2.0, g_min=-1.0)
+    assert StandIn(settings, fuel_lb=2000.0, mach=0.6).feasible(card) == (True, "")
+
+
 @pytest.mark.slow
 def test_m05_4g_is_reported_infeasible(settings: Settings, perfect):
     s = StandIn(settings, perfect, mach=0.5)

@@ -187,6 +187,25 @@ def pullup_trim(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) ->
     return live_pullup_trim(mach, altitude_ft, fuel_lb, nz_g)
 
 
+LEF_SWITCH_BRACKET_G = 0.05  # load factor either side of a trim that failed on the flap switch
+
+
+def holds_pullup(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) -> bool:
+    """Whether a steady pull-up at nz_g is within stick authority.
+
+    JSBSim's F-16 drops its leading-edge flap as a switch at alpha > 0.0873 rad (f16.xml
+    fcs/lef-pos-rad), so the trim residual jumps there: a pull-up whose trim alpha falls on the
+    switch has no steady state (M0.6 / 2 g at the 2,000 lb bucket: alpha stops at 5.0 deg with
+    0.38 g of nlf left) although the aircraft flies through it. A failed trim between two that
+    converge LEF_SWITCH_BRACKET_G either side is that switch, not the envelope's edge: the
+    stick a steady pull-up needs grows with load factor, so it is within authority in between.
+    """
+    if pullup_trim(mach, altitude_ft, fuel_lb, nz_g) is not None:
+        return True
+    bracket = (nz_g - LEF_SWITCH_BRACKET_G, nz_g + LEF_SWITCH_BRACKET_G)
+    return all(pullup_trim(mach, altitude_ft, fuel_lb, n) is not None for n in bracket)
+
+
 def tabled_trim(
     mach: float, altitude_ft: float, fuel_lb: float, nz_g: float
 ) -> TrimPoint | None | bool:

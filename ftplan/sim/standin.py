@@ -17,7 +17,14 @@ import numpy as np
 
 from ftplan.config import Settings
 from ftplan.maneuvers import Maneuver, commanded_g, commanded_g_rate, duration_s
-from ftplan.sim.f16 import F16, PitchSchedule, SimError, fuel_bucket, pitch_schedule, pullup_trim
+from ftplan.sim.f16 import (
+    F16,
+    PitchSchedule,
+    SimError,
+    fuel_bucket,
+    holds_pullup,
+    pitch_schedule,
+)
 from ftplan.sim.pilot import Execution, MachBlend, Pilot, draw_execution
 from ftplan.sim.simconfig import SimConfig, load_sim_config
 
@@ -147,12 +154,14 @@ class StandIn:
 
     def feasible(self, m: Maneuver) -> tuple[bool, str]:
         """Can the aircraft fly this card? From a steady pull-up trim at g_peak at the card's Mach:
-        the trim must converge within stick authority (M0.5 at 4 g does not: ~3.2 g full aft)."""
+        the trim must converge within stick authority (M0.5 at 4 g does not: ~3.2 g full aft),
+        or, where it stops on the leading-edge flap's switch, converge either side of it
+        (f16.holds_pullup)."""
         lim = self.settings.aircraft.load_limits_g
         if m.g_peak > lim.max or m.g_min < lim.min:
             return False, f"{m.label()}: outside the load limits {lim.min:+g}/{lim.max:+g} g"
         fuel = fuel_bucket(self.fuel_lb)
-        if pullup_trim(round(m.mach, 3), round(self.altitude_ft, -2), fuel, m.g_peak) is None:
+        if not holds_pullup(round(m.mach, 3), round(self.altitude_ft, -2), fuel, m.g_peak):
             return False, (
                 f"{m.label()}: cannot reach {m.g_peak:g} g at M{m.mach:.2f} "
                 "(no steady pull-up trim within stick authority)"
