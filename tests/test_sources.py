@@ -172,3 +172,32 @@ def test_a_recording_subscribes_before_its_file_exists_and_keeps_the_first_frame
     assert list(tel["alt_ft"]) == [f["alt_ft"] for f in frames]
     assert summary.duration_s == pytest.approx(1.0)
     assert source._consumers == []
+
+
+def test_frames_racing_the_file_creation_are_recorded_whole_and_in_order(tmp_path, settings):
+    """A sender thread writes from the instant of subscription, while telemetry.csv and its
+    header are being created: the file holds an unbroken run of its frames from the first,
+    in order (the early ones held, then handed over); close() unsubscribes and ends it."""
+    from ftplan.cycle import begin_recording
+
+    sortie = Sortie.create(tmp_path / "s", "fixed", settings, source="xplane")
+    stop, senders = threading.Event(), []
+
+    def subscribe(write):
+        def pump() -> None:
+            i = 0
+            while not stop.is_set() and i < 20000:
+                write({"time_s": 0.2 * i, "alt_ft": float(i)})
+                i += 1
+
+        senders.append(threading.Thread(target=pump))
+        senders[0].start()
+        return stop.set
+
+    rec = begin_recording(sortie, source="xplane", subscribe=subscribe)
+    time.sleep(0.05)
+    summary = rec.close("stopped")
+    senders[0].join(5)
+    alt = read_telemetry(sortie.slot_for(1).telemetry_path)["alt_ft"]
+    assert summary.frames == len(alt) > 0 and stop.is_set()
+    assert list(alt) == [float(i) for i in range(len(alt))]
