@@ -58,11 +58,31 @@ class Matern52ARD:
             blk[...] = r5
         return d2
 
+    def _covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """_matern(_sq_dist(a, b)) with the elementwise passes of both fused per row block (one
+        trip through memory instead of ~8 at n x m ~ 10^7): the one gemm is whole and every
+        element sees the same operations in the same order, so the same bits."""
+        a = a / self.length_scales
+        b = b / self.length_scales
+        k = a @ b.T
+        an, bn = (a * a).sum(1), (b * b).sum(1)
+        s2 = self.signal_variance
+        rows = max(1, _BLOCK_ELEMENTS // max(1, k.shape[1]))
+        for lo in range(0, k.shape[0], rows):
+            blk = k[lo : lo + rows]
+            blk *= 2.0
+            d2 = an[lo : lo + rows, None] + bn[None, :]
+            d2 -= blk
+            np.maximum(d2, 0.0, out=d2)
+            blk[...] = d2
+            self._matern(blk, s2)
+        return k
+
     def __call__(self, a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
         """Cross-covariance matrix K(a, b), (len(a), len(b)); K(a, a) if b is None."""
         a = np.atleast_2d(np.asarray(a, float))
         bb = a if b is None else np.atleast_2d(np.asarray(b, float))
-        k = self._matern(self._sq_dist(a, bb), self.signal_variance)
+        k = self._covariance(a, bb)
         if b is None:
             np.fill_diagonal(k, self.signal_variance)  # exact r = 0 on the diagonal
         return k
