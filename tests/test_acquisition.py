@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from ftplan.acquisition import (
     evaluation_grid,
@@ -146,3 +147,17 @@ def test_non_finite_candidate_states_are_named(settings, models, belief) -> None
     bad[2, 6] = np.nan
     with pytest.raises(NumericalError, match="candidate 1 has non-finite states"):
         variance_reductions(belief, [good, bad, good], grid)
+
+
+def test_lower_solve_is_lapacks_triangular_solve_in_place() -> None:
+    # oracle: scipy's LAPACK trtrs; the BLAS right-side trsm works in b's own memory
+    from ftplan.acquisition import _lower_solve
+
+    rng = np.random.default_rng(4)
+    a = rng.random((300, 300))
+    chol = np.linalg.cholesky(a @ a.T + 300 * np.eye(300))
+    b = rng.standard_normal((300, 1100))
+    ref = sla.solve_triangular(chol, b, lower=True)
+    out = _lower_solve(chol, b)
+    assert out.shape == b.shape and np.shares_memory(out, b)
+    np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-14)

@@ -18,7 +18,7 @@ cm_methods:
 - moment
 - moment
 - moment
-fit_seconds: 12.894470563998766
+fit_seconds: 5.3534611809991475
 profile: paper
 calibration:
   true_rmse: 0.051074083651662716
@@ -32,4 +32,4 @@ calibration:
     '0.8': 0.032042604497012725
     '0.9': 0.03008604118299874
     '1': 0.11006558030475211
-fitted: '2026-12-15T17:31:21Z'
+fitted: '2026-12-15T20:28:47Z'

@@ -54,6 +54,6 @@ rms_alpha_deg: 0.7374867631967735
 rms_de_deg: 1.1998136282658753
 rms_mach: 0.002826325869410002
 rms_nz_g: 0.08481635278874228
-dU_predicted: 0.5256810986017618
+dU_predicted: 0.5256810986017588
 dropped_rows: {}
 accepted_partial: []

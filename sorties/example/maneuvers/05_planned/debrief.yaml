@@ -54,6 +54,6 @@ rms_alpha_deg: 0.7450126462311044
 rms_de_deg: 1.1440498964048595
 rms_mach: 0.002637068483532796
 rms_nz_g: 0.05857354738723983
-dU_predicted: 0.3695223189295785
+dU_predicted: 0.36952231892947807
 dropped_rows: {}
 accepted_partial: []

@@ -54,6 +54,6 @@ rms_alpha_deg: 1.0038748706087963
 rms_de_deg: 1.1300810070420735
 rms_mach: 0.006339104843006285
 rms_nz_g: 0.12044333918416097
-dU_predicted: 0.30700576479429703
+dU_predicted: 0.30700576479429814
 dropped_rows: {}
 accepted_partial: []

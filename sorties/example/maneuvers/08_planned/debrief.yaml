@@ -54,6 +54,6 @@ rms_alpha_deg: 0.9722468417712937
 rms_de_deg: 1.1305370640638261
 rms_mach: 0.007911245459683348
 rms_nz_g: 0.07629257826446788
-dU_predicted: 0.27979211284772654
+dU_predicted: 0.2797921128476629
 dropped_rows: {}
 accepted_partial: []

@@ -54,6 +54,6 @@ rms_alpha_deg: 0.7595253740211809
 rms_de_deg: 1.1980587722336604
 rms_mach: 0.00418102992669503
 rms_nz_g: 0.1332201393652509
-dU_predicted: 0.24954431195913848
+dU_predicted: 0.24954431195915558
 dropped_rows: {}
 accepted_partial: []
