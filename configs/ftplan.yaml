@@ -134,7 +134,11 @@ cost_model:                        # how a card's cost and trajectory are predic
   # ftplan ("energy" only): null = no sink term; a number adds k_sink W max(-hdot, 0) / 1e6 (lb
   # per 1e6 lb ft/s of sink at the end of the card) before a card at the same Mach, with this prior
   transition_sink_prior: null
+  # ftplan ("energy", with the sink term): null = none; a number adds k_slow lb per transition to
+  # a slower card (idle, then spool back up to level flow), with this prior
+  transition_slow_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
+  lift_pitch_rate: false           # ftplan (mach_linear): + C_L_q q cbar/(2V), fit and synthesis
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
   alpha_rate: central              # ftplan ("climb" only): q = gamma' + alpha', np.gradient | backward
   refit: false                     # ftplan: refit the aero models on all flown data after update

@@ -316,11 +316,20 @@ def _check_semantics(s: Settings, file: str) -> None:
     ):
         if getattr(cm, key) not in allowed:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
+    if cm.lift_pitch_rate and cm.lift != "mach_linear":
+        raise ConfigError(f"{file}: cost_model.lift_pitch_rate: needs lift: mach_linear")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
     _check_pitch_authority(s.aircraft.pitch_authority, file)
     if cm.transition_sink_prior is not None and not cm.transition_sink_prior >= 0:
         raise ConfigError(f"{file}: cost_model.transition_sink_prior: need null or a number >= 0")
+    if cm.transition_slow_prior is not None and not (
+        cm.transition_slow_prior >= 0 and cm.transition_sink_prior is not None
+    ):
+        raise ConfigError(
+            f"{file}: cost_model.transition_slow_prior: need null, or a number >= 0 with a "
+            "transition_sink_prior"
+        )
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
     w = s.evaluation_grid.weights

@@ -138,9 +138,12 @@ class CostModelSettings:
     transition: "paper" = k_accel / k_decel seconds of flow per knot (Sec. III); "energy" = a
       fit on the sortie's flown transitions of the energy height to gain, the climb coasted
       off after a pull-up, and the energy to shed (ftplan.transition); transition_sink_prior
-      (not None) adds the sink to arrest before a same-Mach card, with that prior.
+      (not None) adds the sink to arrest before a same-Mach card, with that prior;
+      transition_slow_prior (not None, with the sink term) a constant per deceleration.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
+    lift_pitch_rate: ("mach_linear" only) add C_L_q qhat to the lift fit, and the "climb"
+      synthesis solves alpha with it along the path (q = gamma' + alpha', backward differences).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
       path, altitude, rho and qbar follow the pull-up at constant Mach, de from the fitted
       elevator schedule.
@@ -157,7 +160,9 @@ class CostModelSettings:
     transition_prior: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     transition_prior_weight: float = field(default=1.0, metadata=value_range(0.0, None))
     transition_sink_prior: float | None = None
+    transition_slow_prior: float | None = None
     lift: str = "paper"
+    lift_pitch_rate: bool = False
     synthesis: str = "paper"
     alpha_rate: str = "central"
     refit: bool = False

@@ -13,6 +13,7 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
       + k_shed  W dE- / 1e6      energy height to shed (idle descent and deceleration)
      [+ k_sink  W max(-hdot0, 0) / 1e6   ftplan profile: the sink to arrest when the next card
                                  is at the same Mach (|dM| <= 0.02), lb per 1e6 lb ft/s]
+     [+ k_slow  [next card slower]   ftplan profile: lb per deceleration (needs the sink term)]
 
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
@@ -29,7 +30,7 @@ from scipy.optimize import nnls
 
 from ftplan.atmosphere import G0_FPS2, speed_of_sound_fps
 
-N_TERMS = 4  # the base model; the sink term makes 5
+N_TERMS = 4  # the base model; the sink term makes 5, the deceleration term 6
 # The sink term: a card that ends descending (hdot -60 to -140 ft/s after a 1.5 g/s porpoise
 # on the stand-in) keeps sinking while the pilot pulls out and must climb back at the same
 # Mach, where no acceleration absorbs it: same-Mach transitions flew 9-17 lb against 5-9
@@ -40,7 +41,12 @@ SINK_SAME_MACH = 0.02
 # scale of the prior's pseudo-rows. Scaling by the data's own feature sizes instead let one
 # transition with a tiny coasted climb and a large residual (M0.5 -> M1.0 after a 2 g card)
 # push k_coast from 4.5 to 40, and the next plan priced a coast off a 500 ft/s climb at 3,400 lb.
-TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0, 2.0)
+TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0, 2.0, 1.0)
+# The deceleration term: slowing down, the pilot's Mach loop takes the throttle to idle, and
+# the engine then spools back up to the target's level flow; on the stand-in that costs about
+# the same whatever the Mach (1.0 -> 0.8: 8.3 lb, 0.8 -> 0.6: 7.1, 0.6 -> 0.5: 5.9 on seeds
+# 0-7), which seconds of *level* flow at the target cannot say: the settle term fitted to both
+# the decelerations and the 3-lb same-Mach transitions was 2 lb too much for the latter.
 
 
 @dataclass(frozen=True)
@@ -89,9 +95,10 @@ def features(
     alt_ft: float,
     level_flow_pps: np.ndarray,
     sink: bool = False,
+    slow: bool = False,
 ) -> np.ndarray:
     """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
-    with the sink term."""
+    with the sink term, (n, 6) with the sink and the deceleration terms."""
     m1 = np.atleast_1d(np.asarray(mach_to, float))
     v1 = m1 * float(speed_of_sound_fps(alt_ft))
     e0 = start.alt_ft + start.vtrue_fps**2 / (2 * G0_FPS2)
@@ -108,12 +115,15 @@ def features(
     if sink:
         same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
         cols.append(w * np.where(same, max(-start.hdot_fps, 0.0), 0.0))
+    if slow:
+        cols.append((m1 < start.mach - SINK_SAME_MACH).astype(float))
     return np.column_stack(cols)
 
 
 @dataclass
 class TransitionFuelModel:
-    """f = features @ k, k >= 0 (see the module docstring); 5 coefficients = with the sink."""
+    """f = features @ k, k >= 0 (see the module docstring); 5 coefficients = with the sink,
+    6 = with the sink and the deceleration."""
 
     k: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     n_fitted: int = 0  # flown transitions behind k
@@ -125,12 +135,17 @@ class TransitionFuelModel:
         alt_ft: float,
         level_flow_pps: np.ndarray | float,
     ) -> np.ndarray:
-        x = features(start, mach_to, alt_ft, np.asarray(level_flow_pps, float), self.sink)
+        flow = np.asarray(level_flow_pps, float)
+        x = features(start, mach_to, alt_ft, flow, self.sink, self.slow)
         return x @ np.asarray(self.k, float)
 
     @property
     def sink(self) -> bool:
-        return len(self.k) == N_TERMS + 1
+        return len(self.k) > N_TERMS
+
+    @property
+    def slow(self) -> bool:
+        return len(self.k) == N_TERMS + 2
 
     def fit(
         self,

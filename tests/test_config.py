@@ -47,6 +47,14 @@ def _write(tmp_path: Path, mutate) -> Path:
         (lambda d: d["mcts"].__setitem__("bogus", 1), "mcts: unknown field(s) bogus"),
         (lambda d: d.__setitem__("bogus", 1), ".yaml: unknown field(s) bogus"),  # not ": : "
         (lambda d: d["baseline"][0].__setitem__("g_peak", 0.5), "baseline[0]: bad maneuver"),
+        (  # the deceleration term is the sixth column: it needs the sink term's fifth
+            lambda d: d["cost_model"].__setitem__("transition_slow_prior", 3.9),
+            "cost_model.transition_slow_prior: need null, or a number >= 0 with a",
+        ),
+        (
+            lambda d: d["cost_model"].__setitem__("lift_pitch_rate", True),
+            "cost_model.lift_pitch_rate: needs lift: mach_linear",
+        ),
     ],
 )
 def test_bad_config_names_file_and_field(tmp_path, mutate, needle):
