@@ -138,7 +138,6 @@ cost_model:                        # how a card's cost and trajectory are predic
   # a slower card (idle, then spool back up to level flow), with this prior
   transition_slow_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
-  lift_pitch_rate: false           # ftplan (mach_linear): + C_L_q q cbar/(2V), fit and synthesis
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
   alpha_rate: central              # ftplan ("climb" only): q = gamma' + alpha', np.gradient | backward
   refit: false                     # ftplan: refit the aero models on all flown data after update

@@ -316,8 +316,6 @@ def _check_semantics(s: Settings, file: str) -> None:
     ):
         if getattr(cm, key) not in allowed:
             raise ConfigError(f"{file}: cost_model.{key}: must be one of {', '.join(allowed)}")
-    if cm.lift_pitch_rate and cm.lift != "mach_linear":
-        raise ConfigError(f"{file}: cost_model.lift_pitch_rate: needs lift: mach_linear")
     if len(cm.transition_prior) != 4 or min(cm.transition_prior) < 0:
         raise ConfigError(f"{file}: cost_model.transition_prior: need 4 non-negative numbers")
     _check_pitch_authority(s.aircraft.pitch_authority, file)

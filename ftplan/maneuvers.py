@@ -28,7 +28,7 @@ from ftplan.atmosphere import (
 from ftplan.maneuver import Maneuver as Maneuver  # re-exported: its home is ftplan/maneuver.py
 
 if TYPE_CHECKING:
-    from ftplan.aero import AeroModels, LiftModel
+    from ftplan.aero import AeroModels
     from ftplan.config import ActionSpace, Flight, RewardSettings, Settings
 
 
@@ -196,9 +196,8 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
     v = m.mach * a_inf
     rho = density_slugft3(h_s)
     qbar = 0.5 * rho * v * v
+    alpha = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
     gamdot = G0_FPS2 * (g - np.cos(gam_s)) / v
-    cl = g * w / (qbar * ac.wing_area_ft2)
-    alpha = _alpha_along(models.lift, cl, m.mach, gamdot, t, ac.mean_chord_ft / (2.0 * v))
     q = gamdot + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
     states = np.empty((t.size, 8))
     states[:, 0] = m.mach
@@ -231,30 +230,6 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
         m, states, float(np.trapezoid(flow, t)), duration_s(m, flight), level, t,
         alt_ft=h_s, nz_g=g, hdot_fps=v * np.sin(gam_s),
     )  # fmt: skip
-
-
-def _alpha_along(
-    lift: LiftModel,
-    cl: np.ndarray,
-    mach: float,
-    gamdot: np.ndarray,
-    t: np.ndarray,
-    chord_over_2v: np.ndarray,
-) -> np.ndarray:
-    """alpha along the path that gives C_L: the static inverse, or with a pitch-rate lift
-    (C_L_q) C_L = C_L(alpha) + C_L_q qhat, q = gamma' + alpha' by backward differences, solved
-    sample by sample (exact: linear in the new alpha, the previous one known)."""
-    alpha = lift.alpha(cl, mach)  # also the check of the lift slope
-    if not lift.cq:
-        return alpha
-    b, s = float(lift.intercept(mach)), float(lift.slope(mach))
-    k = lift.cq * chord_over_2v
-    out = np.empty_like(alpha)
-    out[0] = (cl[0] - b - k[0] * gamdot[0]) / s
-    for i in range(1, alpha.size):
-        kd = k[i] / (t[i] - t[i - 1])
-        out[i] = (cl[i] - b - k[i] * gamdot[i] + kd * out[i - 1]) / (s + kd)
-    return out
 
 
 def _alpha_rate(alpha: np.ndarray, t: np.ndarray, how: str) -> np.ndarray:

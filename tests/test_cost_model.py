@@ -166,36 +166,6 @@ def test_transition_slow_term_counts_only_before_a_slower_card() -> None:
     np.testing.assert_allclose(fit.k, truth, rtol=1e-5)
 
 
-def test_pitch_rate_lift_is_fitted_and_solved_along_the_path(ftplan_settings) -> None:
-    rng = np.random.default_rng(5)
-    mach = rng.choice([0.5, 0.7, 0.9], 400)
-    alpha = rng.uniform(-0.05, 0.25, 400)
-    qhat = rng.normal(0.0, 0.003, 400)
-    cl = 0.06 + 0.04 * mach + (3.7 + 0.5 * mach) * alpha + 30.0 * qhat
-    lift = LiftModel(form="mach_linear").fit(cl, alpha, mach, qhat)
-    assert (lift.cl0, lift.c1, lift.a0, lift.a1, lift.cq) == pytest.approx(
-        (0.06, 0.04, 3.7, 0.5, 30.0)
-    )
-    assert LiftModel(form="mach_linear").fit(cl, alpha, mach).cq == 0.0
-    # the synthesized alpha satisfies C_L = C_L(alpha) + C_L_q q cbar / (2V) at every sample,
-    # with the synthesis's own q (gamma' + backward-difference alpha')
-    m = Maneuver(mach=0.5, gdot_up=1.5, gdot_down=-1.5, g_peak=2.0, g_min=-1.0)
-    cm = dataclasses.replace(ftplan_settings.cost_model, alpha_rate="backward")
-    st = dataclasses.replace(ftplan_settings, cost_model=cm)
-    models = _models()
-    with_q = dataclasses.replace(models, lift=dataclasses.replace(models.lift, cq=30.0))
-    c = synthesize(m, with_q, st, 22000.0)
-    static = synthesize(m, models, st, 22000.0)
-    v = 0.5 * speed_of_sound_fps(c.alt_ft)
-    cl_needed = c.nz_g * 22000.0 / (c.states[:, 2] * st.aircraft.wing_area_ft2)
-    qh = c.states[:, 4] * st.aircraft.mean_chord_ft / (2.0 * v)
-    got = with_q.lift.cl(c.states[:, 6], 0.5) + 30.0 * qh
-    np.testing.assert_allclose(got, cl_needed, atol=1e-9)
-    # pulling up (q > 0) the pitch rate carries lift, so less alpha than the static inverse
-    pull = c.states[:, 4] > 0.05
-    assert pull.any() and np.all(c.states[pull, 6] < static.states[pull, 6])
-
-
 def test_transition_fit_recovers_k_and_falls_back_to_the_prior() -> None:
     rng = np.random.default_rng(6)
     k = np.array([0.8, 0.5, 12.0, 0.05])
@@ -271,14 +241,11 @@ def test_ftplan_models_round_trip_through_a_plain_dict() -> None:
     back = AeroModels.from_dict(m.to_dict())
     assert back.to_dict() == m.to_dict()
     assert back.lift.form == "mach_linear" and back.fuel.max_flow_pps == 11.0
-    assert "cq" not in m.to_dict()["lift"]  # a record without the pitch-rate lift is as before
     six = dataclasses.replace(
-        m,
-        lift=dataclasses.replace(m.lift, cq=30.0),
-        transition=TransitionFuelModel(k=(0.7, 13.0, 1.5, 0.02, 5.0, 3.9), n_fitted=4),
+        m, transition=TransitionFuelModel(k=(0.7, 4.5, 1.5, 0.02, 5.0, 3.9), n_fitted=4)
     )
     back = AeroModels.from_dict(six.to_dict())
-    assert back.lift.cq == 30.0 and back.transition.slow and back.to_dict() == six.to_dict()
+    assert back.transition.slow and back.to_dict() == six.to_dict()
 
 
 @pytest.mark.slow

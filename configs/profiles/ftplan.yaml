@@ -37,9 +37,25 @@ cost_model:                         # issue 8: predict what the aircraft really 
   transition: energy                # fitted on the sortie's flown transitions
   # a card ending in a sink (-60 to -140 ft/s after 1.5 g/s porpoises) costs a same-Mach
   # transition 9-17 lb where the 4-term model said 5-9: the pull-out sinks further and climbs
-  # back at constant Mach. Prior = least squares on the 26 same-Mach transitions of seeds 20-22
-  # (not the campaign's 0-7) over the 4-term prior's residual: 2.6 lb per 1e6 lb ft/s.
-  transition_sink_prior: 2.6
+  # back at constant Mach (lb per 1e6 lb ft/s).
+  transition_sink_prior: 5.0
+  # A deceleration costs about the same whatever the Mach (idle, then the spool back up: 1.0 ->
+  # 0.8 flew 8.3 lb, 0.6 -> 0.5 5.9), which the settle term (s of level flow at the target)
+  # cannot say: fitted to both, it priced the 2.4-3.8 lb same-Mach transitions at 5-6 lb. A
+  # constant per deceleration takes that part off it. Priors (k_gain, k_settle, k_shed, sink,
+  # slow): NNLS on the 252 flown transitions of the count-limited campaign on seeds 20-26 (not
+  # the experiment's 0-7), each weighed by 1/flown as the target is a relative error; k_coast
+  # stays at the random-card sweep's 4.5, as these cards hardly climb at their end (coast
+  # feature <= 2.6 against a typical 50) and their fit (13) says nothing of a zoom. Prior
+  # weight 3 typical transitions per coefficient (replayed refits on seeds 20-26, adaptive
+  # median: weight 1 16-19%, 3 11-13%). Campaign fuel |err| median / p90, before -> after:
+  # seeds 20-27 fixed 9.6/30 -> 8.0/27%, greedy 20.6/38 -> 14.5/29, lookahead 17.6/36 ->
+  # 12.2/26, MCTS 17.6/36 -> 12.4/31; confirmed on seeds 0-7: fixed 9.3/36 -> 8.8/31, greedy
+  # 16.1/28 -> 9.5/24, lookahead 18.7/32 -> 12.0/27, MCTS 18.9/33 -> 12.0/24. True RMSE within
+  # 2% (MCTS 2% better on 20-27), 2-sigma coverage within 0.003, on both seed sets.
+  transition_slow_prior: 3.9
+  transition_prior: [0.70, 4.5, 1.5, 0.023]
+  transition_prior_weight: 3.0
   lift: mach_linear                 # stand-in lift slope 3.9/rad at M0.5-0.8, 4.4 at M1.0
   synthesis: climb                  # the pull-up climbs 300-8,000 ft; de follows the g
   # causal q: with np.gradient the synthesized pull (and the schedule's de) began a sample before

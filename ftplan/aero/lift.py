@@ -55,10 +55,6 @@ class LiftModel:
     form: str = "paper"
     c1: float = 0.0
     a1: float = 0.0
-    # ftplan (cost_model.lift_pitch_rate): lift per unit qhat = q cbar / (2 V), C_L_q. A pull-up
-    # or push-over at 1.5 g/s pitches at up to ~0.2 rad/s; at M0.5 that is ~0.06 of C_L (~0.9 deg
-    # of alpha) the static C_L(alpha) puts into alpha instead. Steady flight (q = 0) is unchanged.
-    cq: float = 0.0
 
     def _beta_floor(self) -> float:
         m_edge = self.mach_transition - self.transition_width
@@ -109,15 +105,8 @@ class LiftModel:
             )
         return (np.asarray(cl, float) - self.intercept(mach)) / s
 
-    def fit(
-        self,
-        cl: np.ndarray,
-        alpha_rad: np.ndarray,
-        mach: np.ndarray,
-        qhat: np.ndarray | None = None,
-    ) -> LiftModel:
+    def fit(self, cl: np.ndarray, alpha_rad: np.ndarray, mach: np.ndarray) -> LiftModel:
         """Least squares on [1, alpha s_sub(M), alpha s_sup(M)] (App. A-1); returns self.
-        With qhat (mach_linear only) also the pitch-rate lift C_L_q.
 
         With subsonic-only data (the baseline flies M 0.5-0.9) the supersonic column is small
         (w(0.9) = 0.08) and b0 would only soak up the misfit of Prandtl-Glauert at M 0.9, which
@@ -125,19 +114,17 @@ class LiftModel:
         M >= M_t; otherwise b0 = a0 (a neutral continuation through the transition band).
         """
         cl, a, m = (np.asarray(v, float).ravel() for v in (cl, alpha_rad, mach))
-        qh = np.zeros_like(a) if qhat is None else np.asarray(qhat, float).ravel()
-        ok = np.isfinite(cl) & np.isfinite(a) & np.isfinite(m) & np.isfinite(qh)
-        cl, a, m, qh = cl[ok], a[ok], m[ok], qh[ok]
+        ok = np.isfinite(cl) & np.isfinite(a) & np.isfinite(m)
+        cl, a, m = cl[ok], a[ok], m[ok]
         if cl.size < 3 or np.ptp(a) <= 0.0:
             raise AeroFitError("lift fit needs at least 3 samples with varying angle of attack")
         if self.form == "mach_linear":
             # One flight Mach only: the Mach terms are undetermined, minimum-norm lstsq on
             # centred Mach keeps them at zero.
             dm = m - m.mean()
-            cols = [np.ones_like(a), dm, a, a * dm] + ([qh] if qhat is not None else [])
-            coef, *_ = np.linalg.lstsq(np.column_stack(cols), cl, rcond=1e-10)
-            c0, c1, a0, a1 = (float(c) for c in coef[:4])
-            self.cq = float(coef[4]) if qhat is not None else 0.0
+            design = np.column_stack([np.ones_like(a), dm, a, a * dm])
+            coef, *_ = np.linalg.lstsq(design, cl, rcond=1e-10)
+            c0, c1, a0, a1 = (float(c) for c in coef)
             self.c1, self.a1 = c1, a1
             self.cl0, self.a0 = c0 - c1 * float(m.mean()), a0 - a1 * float(m.mean())
             self.b0 = self.a0
