@@ -51,7 +51,7 @@ def baseline_models(request, ftplan_settings) -> AeroModels:
 # --------------------------------------------------------------------------- oracles
 
 
-@pytest.mark.parametrize("fuel_lb", [6972.0, 5000.0, 4650.0, 4000.0, 3000.0])
+@pytest.mark.parametrize("fuel_lb", [6972.0, 5000.0, 4650.0, 4000.0, 3000.0, 2000.0])
 def test_verdicts_match_the_standins_own_trim_check(ftplan_settings, baseline_models, fuel_lb):
     """Planner verdicts (fitted models + documented control law, the ftplan profile's
     tolerance) against StandIn.feasible (JSBSim's steady pull-up trim within stick authority)
@@ -59,8 +59,8 @@ def test_verdicts_match_the_standins_own_trim_check(ftplan_settings, baseline_mo
 
     Full internal fuel (6,972 lb, more than a sortie starts with): the stand-in cannot trim
     M0.5 / 3 g and flies it to 2.85-2.91 g; within the 0.1 g tolerance the model may keep it
-    (a miss), nothing else. At 2,000 lb the stand-in's check itself fails M0.6 / 2 g (a JSBSim
-    trim that does not converge while 3-5 g trim and the card flies to its peak): not used."""
+    (a miss), nothing else. At 2,000 lb M0.6 / 2 g trims on the leading-edge flap's switch,
+    which the stand-in's check bridges (f16.holds_pullup)."""
     from ftplan.sim import StandIn
 
     s = ftplan_settings
@@ -162,6 +162,50 @@ def test_a_pruned_candidate_is_never_chosen(ftplan_settings, policy):
     assert [p.id for p in why.pruned] == [cands[2].maneuver.id]
     assert "3.0 g full aft stick" in why.pruned[0].reason and "1 pruned" in why_line(why)
     assert Rationale.from_dict(json.loads(json.dumps(why.to_dict()))) == why
+
+
+@pytest.mark.parametrize("policy", ["greedy", "fixed"])
+def test_the_rank_counts_only_the_candidates_the_planner_could_choose(ftplan_settings, policy):
+    """The most informative candidate is pruned: the chosen card's J_acq rank is among the 5
+    flyable ones (counted here from the scores), the pruned one has none, and the card says
+    how many were pruned, in the CLI/cockpit why panel and in card.yaml's line alike."""
+    from ftplan.planners.fixed import FixedCard, FixedPlanner
+    from ftplan.presentation import why_of
+
+    problem = _problem(ftplan_settings, {2: "4 g is beyond the 3.0 g full aft stick holds"})
+    cands = _cands(problem)
+    state = PlanningState(mach=0.7, fuel_remaining_lb=4000.0)
+    if policy == "fixed":  # the card flies the pruned candidate, then another
+        planner = FixedPlanner(
+            SearchSettings.from_settings(ftplan_settings),
+            FixedCard((cands[2].maneuver, cands[4].maneuver)),
+        )
+    else:
+        planner = make_planner(policy, ftplan_settings, seed=1)
+    r = planner.choose(problem, state, cands).rationale
+    scores = {c.id: c.j_acq for c in r.candidates}
+    flyable = {k: v for k, v in scores.items() if k != cands[2].maneuver.id}
+    assert len(flyable) == 5 and max(scores, key=scores.get) == cands[2].maneuver.id
+
+    def rank(mid: str) -> str:
+        if mid not in flyable:
+            return "pruned"
+        return f"{1 + sum(v > flyable[mid] for v in flyable.values())}/5"
+
+    why = why_of(r, r.best)
+    rows = dict((label, (a, b)) for label, a, b in why.rows)
+    note = "rank among the 5 flyable; 1 pruned as infeasible"
+    if policy == "fixed":
+        assert rows["rank"][0] == "pruned" and "(pruned)" in why_line(r)
+        assert why.notes[-2].startswith("WARNING predicted infeasible: 4 g")
+        assert why.notes[-1] == note and why_line(r).endswith(note)
+        r = planner.choose(problem, dataclasses.replace(state, step=1), cands).rationale
+        why = why_of(r, r.best)
+        rows = dict((label, (a, b)) for label, a, b in why.rows)
+    assert rows["rank"][0] == rank(r.best)
+    assert f"(rank {rank(r.best)})" in why_line(r)
+    assert rows["rank"][1] == rank(r.runner_up) and "/6" not in why_line(r)
+    assert any(n.startswith(note + " (e.g. ") for n in why.notes)
 
 
 def test_fixed_card_flies_a_pruned_card_and_warns(ftplan_settings):
