@@ -115,13 +115,16 @@ class AeroModels:
             sink = cm.transition_sink_prior is not None
             if sink:
                 prior.append(float(cm.transition_sink_prior))
+            slow = sink and cm.transition_slow_prior is not None
+            if slow:
+                prior.append(float(cm.transition_slow_prior))
             x = np.empty((0, len(prior)))
             y = np.empty(0)
             if transitions:
                 x = np.vstack([
                     transition_features(st, m1, h_ref, fuel.flow_pps(
                         m1, h_ref, 0.0, level_cl(m1, h_ref, st.weight_lb, ac.wing_area_ft2)),
-                        sink)
+                        sink, slow)
                     for st, m1, _ in transitions
                 ])  # fmt: skip
                 y = np.array([f for *_, f in transitions])
@@ -182,8 +185,10 @@ class AeroModels:
             transition = None
             if d.get("transition") is not None:
                 k = tuple(float(v) for v in d["transition"]["k"])
-                if len(k) not in (4, 5):
-                    raise ValueError("transition.k needs 4 numbers (5 with the sink term)")
+                if len(k) not in (4, 5, 6):
+                    raise ValueError(
+                        "transition.k needs 4 numbers (5 with the sink term, 6 with the slow one)"
+                    )
                 transition = TransitionFuelModel(k=k, n_fitted=int(d["transition"]["n_fitted"]))
             lateral = None
             if d.get("lateral") is not None:
