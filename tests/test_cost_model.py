@@ -144,6 +144,28 @@ def test_transition_fit_recovers_five_coefficients_with_the_sink() -> None:
     assert float(flat.fuel_lb(start, 0.5, 15000.0, 0.4)[0]) == pytest.approx(6.0)
 
 
+def test_transition_slow_term_counts_only_before_a_slower_card() -> None:
+    w = 21500.0
+    a = float(speed_of_sound_fps(15000.0))
+    start = AircraftState(mach=0.8, alt_ft=15000.0, vtrue_fps=0.8 * a, hdot_fps=-30.0, weight_lb=w)
+    machs = np.array([0.6, 0.79, 0.8, 1.0])
+    x = features(start, machs, 15000.0, np.full(4, 0.5), sink=True, slow=True)
+    assert x.shape == (4, 6)
+    np.testing.assert_array_equal(x[:, 5], [1.0, 0.0, 0.0, 0.0])  # within 0.02 M: same Mach
+    np.testing.assert_array_equal(x[:, :5], features(start, machs, 15000.0, np.full(4, 0.5), True))
+    k = (0.0, 0.0, 2.0, 0.0, 0.0, 3.9)
+    model = TransitionFuelModel(k=k)
+    assert model.sink and model.slow
+    # 2 s of 0.5 lb/s level flow everywhere, plus 3.9 lb for the deceleration only
+    np.testing.assert_allclose(model.fuel_lb(start, machs, 15000.0, 0.5), [4.9, 1.0, 1.0, 1.0])
+    rng = np.random.default_rng(9)
+    truth = np.array([0.8, 0.5, 12.0, 0.05, 3.0, 4.0])
+    xs = np.abs(rng.normal(0, 1, (60, 6))) * [90, 20, 0.8, 200, 2.5, 1.0]
+    xs[:, 5] = rng.integers(0, 2, 60)
+    fit = TransitionFuelModel().fit(xs, xs @ truth, (0.7, 0.7, 10.0, 0.0, 1.0, 1.0), 1e-9)
+    np.testing.assert_allclose(fit.k, truth, rtol=1e-5)
+
+
 def test_transition_fit_recovers_k_and_falls_back_to_the_prior() -> None:
     rng = np.random.default_rng(6)
     k = np.array([0.8, 0.5, 12.0, 0.05])
@@ -219,6 +241,11 @@ def test_ftplan_models_round_trip_through_a_plain_dict() -> None:
     back = AeroModels.from_dict(m.to_dict())
     assert back.to_dict() == m.to_dict()
     assert back.lift.form == "mach_linear" and back.fuel.max_flow_pps == 11.0
+    six = dataclasses.replace(
+        m, transition=TransitionFuelModel(k=(0.7, 4.5, 1.5, 0.02, 5.0, 3.9), n_fitted=4)
+    )
+    back = AeroModels.from_dict(six.to_dict())
+    assert back.transition.slow and back.to_dict() == six.to_dict()
 
 
 @pytest.mark.slow
@@ -239,7 +266,8 @@ def test_sortie_with_the_ftplan_cost_model_records_predicted_vs_flown(tmp_path) 
         base[key] = str(Path(__file__).parents[1] / "configs" / base[key])
     cfg = tmp_path / "ftplan.yaml"
     cfg.write_text(yaml.safe_dump(base))
-    path = fly_sortie(SortieJob(str(tmp_path / "s"), "fixed", 3, str(cfg), 2))
+    settings = dataclasses.replace(load_settings(cfg), planner_maneuvers=2)
+    path = fly_sortie(SortieJob(str(tmp_path / "s"), "fixed", 3, settings))
     sortie = Sortie.load(path)
     aero = read_mapping(sortie.model.dir / "aero.yaml")
     assert aero["lift"]["form"] == "mach_linear" and len(aero["fuel"]["beta"]) == 5
