@@ -32,13 +32,15 @@ gp:
   refit_growth: 0.25
   # A refit fits the hyperparameters on at most 300 points, an even stride through the data (the
   # posterior still conditions on all of them). In the 1500-lb sorties true RMSE drifted up late
-  # (greedy 0.0095 -> 0.013) at the refit updates alone (seeds 0-7, all policies, n > 600: +0.0003
-  # to +0.0005 per refit, ~0 per update between them): n grows to ~2,500 with 5 Hz samples of a
-  # cheap card flown again and again, and the all-data MAP, priors outweighed, shortened the alpha
-  # length scale (1.0 -> 0.83) and stretched Mach's and qbar's (0.31 -> 0.70), which extrapolate
-  # worse into the 79% of the grid no card reaches. 300 points (~the baseline's 240) keep the
-  # priors' weight. Chosen on seeds 20-21 (1500 lb, greedy and mcts, end true RMSE 0.0116 -> 0.0095,
-  # coverage 0.89 -> 0.91), confirmed by refitting seeds 0-7's flown data (docs/planning-experiment.md).
+  # (greedy 0.0095 -> 0.013) at the refit updates alone (seeds 0-7, all policies, n > 600:
+  # +0.0002 to +0.0005 per refit, ~0 or less per update between them): n grows to ~2,500 with
+  # 5 Hz samples of a cheap card flown again and again, and the all-data MAP, priors outweighed,
+  # shortened the alpha length scale (1.0 -> 0.83) and stretched Mach's and qbar's (0.31 ->
+  # 0.70), which extrapolate worse into the 79% of the grid no card reaches. 300 points (~the
+  # baseline's 240) keep the priors' weight. Chosen on seeds 20-23 (1500 lb, end true RMSE greedy
+  # 0.0140 -> 0.0112, mcts 0.0121 -> 0.0097; 2-sigma coverage 0.86 -> 0.91, 0.85 -> 0.90;
+  # count-limited no worse), confirmed by refitting seeds 0-7's flown data offline
+  # (docs/planning-experiment.md, round 4). A refit at n = 2,300: 4.1 s -> 0.4 s.
   max_fit_points: 300
 cost_model:                         # issue 8: predict what the aircraft really does and burns
   fuel_flow: power                  # flow follows thrust demand: climb at constant Mach, g
