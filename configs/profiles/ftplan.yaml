@@ -39,8 +39,9 @@ gp:
   # 0.70), which extrapolate worse into the 79% of the grid no card reaches. 300 points (~the
   # baseline's 240) keep the priors' weight. Chosen on seeds 20-23 (1500 lb, end true RMSE greedy
   # 0.0140 -> 0.0112, mcts 0.0121 -> 0.0097; 2-sigma coverage 0.86 -> 0.91, 0.85 -> 0.90;
-  # count-limited no worse), confirmed by refitting seeds 0-7's flown data offline
-  # (docs/planning-experiment.md, round 4). A refit at n = 2,300: 4.1 s -> 0.4 s.
+  # count-limited no worse), confirmed on seeds 0-2 (greedy 0.0135 -> 0.0103, mcts 0.0100 ->
+  # 0.0073) and by refitting seeds 0-7's flown data offline (docs/planning-experiment.md,
+  # round 4). A refit at n = 2,300: 4.1 s -> 0.4 s.
   max_fit_points: 300
 cost_model:                         # issue 8: predict what the aircraft really does and burns
   fuel_flow: power                  # flow follows thrust demand: climb at constant Mach, g
