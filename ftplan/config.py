@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +44,7 @@ from ftplan.settings import (
     Settings,
     Span,
 )
-from ftplan.typedyaml import build, read_yaml, value_range
+from ftplan.typedyaml import build, read_yaml, type_hints, value_range
 
 __all__ = [  # the settings types and the builder, re-exported: `from ftplan.config import X`
     "BASE_PROFILE",
@@ -158,7 +157,7 @@ def _check_overlay_keys(tp: Any, overlay: Any, where: str, file: str) -> None:
     with the base file's validation)."""
     if not (dataclasses.is_dataclass(tp) and isinstance(overlay, dict)):
         return
-    hints = typing.get_type_hints(tp)
+    hints = type_hints(tp)
     known = {f.name for f in dataclasses.fields(tp)} - {"profile", "source", "notes"}
     unknown = sorted(map(str, set(overlay) - known))
     if unknown:
@@ -215,7 +214,7 @@ def load_settings(
             sub_data = read_yaml(sub)
             data[key] = sub_data
             try:
-                build(typing.get_type_hints(Settings)[key], sub_data, str(sub))
+                build(type_hints(Settings)[key], sub_data, str(sub))
             except ConfigError:
                 raise
     data.pop("source", None)

@@ -7,6 +7,7 @@ Every failure is one ConfigError line naming the file, the field and the problem
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -22,6 +23,13 @@ from ftplan.maneuver import Maneuver
 def value_range(lo: float | None = None, hi: float | None = None, *, open_lo: bool = False) -> dict:
     """Field metadata that build() checks: lo <= v <= hi (lo < v with open_lo); None = unbounded."""
     return {"range": (lo, hi, open_lo)}
+
+
+@functools.cache
+def type_hints(tp: type) -> dict[str, Any]:
+    """typing.get_type_hints, once per class: with postponed annotations each call compiles
+    every field's annotation string (~125,000 compiles in a 60-card sortie's settings loads)."""
+    return typing.get_type_hints(tp)
 
 
 def _build(tp: Any, value: Any, where: str, file: str) -> Any:
@@ -55,7 +63,7 @@ def _build(tp: Any, value: Any, where: str, file: str) -> Any:
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             fail(f"expected a mapping, got {type(value).__name__}")
-        hints = typing.get_type_hints(tp)
+        hints = type_hints(tp)
         known = {f.name for f in dataclasses.fields(tp)}
         unknown = set(value) - known
         if unknown:
