@@ -70,13 +70,24 @@ class _AliasRefused(yaml.YAMLError):
 
 
 class _NoAliasLoader(yaml.SafeLoader):
-    """SafeLoader that refuses anchors and aliases (the way a YAML bomb multiplies itself)."""
+    """SafeLoader that refuses anchors and aliases (the way a YAML bomb multiplies itself) and
+    nesting deeper than _MAX_DEPTH (as the libyaml path does)."""
+
+    _depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             line = event.start_mark.line + 1 if event.start_mark is not None else 0
             raise _AliasRefused(f"line {line}")
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            self._depth += 1
+            if self._depth > _MAX_DEPTH:
+                raise RecursionError
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
         return super().compose_node(parent, index)
 
 
@@ -95,6 +106,17 @@ _CLOSE = (yaml.BlockEndToken, yaml.FlowMappingEndToken, yaml.FlowSequenceEndToke
 
 
 def _c_load(text: str) -> Any:
+    try:
+        _c_scan(text)
+    except yaml.YAMLError as e:
+        # newer libyaml stops at 1,000 flow levels itself, before a token reaches the scan
+        if "nesting depth" in str(getattr(e, "problem", "")):
+            raise RecursionError from None
+        raise
+    return yaml.load(text, Loader=_CLoader)  # noqa: S506 - libyaml's SafeLoader
+
+
+def _c_scan(text: str) -> None:
     depth = 0
     for tok in yaml.scan(text, Loader=_CLoader):
         if isinstance(tok, (yaml.AnchorToken, yaml.AliasToken)):
@@ -105,7 +127,6 @@ def _c_load(text: str) -> Any:
                 raise RecursionError
         elif isinstance(tok, _CLOSE):
             depth -= 1
-    return yaml.load(text, Loader=_CLoader)  # noqa: S506 - libyaml's SafeLoader
 
 
 # The last parse of each file, keyed by its exact bytes: a sortie's cycle re-reads every card

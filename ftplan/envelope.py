@@ -11,6 +11,8 @@ all their flown states; the counts are per sortie.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
+import os
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -191,30 +193,46 @@ def _envelopes(
     from ftplan.report import find_sorties
     from ftplan.sortie import Sortie
 
-    loaded = []
+    flown = []
     for p, _ in find_sorties(paths):
         try:
             s = Sortie.load(p)
             if s.name in policies:
-                loaded.append((s, s.model.load(), tracks_of(s)))
+                flown.append((s, tracks_of(s)))
         except SortieError as e:
             if skipped is not None:
                 skipped.append(f"{p.name}: envelope map: {e}")
     out: dict[bool, list[EnvelopeMap]] = {fine: [] for fine in fines}
-    if not loaded:
+    if not flown:
         return out
+    # one set of axes for all, so that a policy's maps can be averaged and policies compared
+    every = [t for _, ts in flown for t in ts]
+    axes = {fine: axes_for(flown[0][0].settings, fine, every) for fine in fines}
+
+    def sigmas(s: Sortie) -> dict[bool, np.ndarray] | str:
+        # one belief in memory per thread (a campaign's 128 held together took ~3 GB); BLAS
+        # and numpy release the GIL, so two sorties' maps are computed at once
+        try:
+            st = s.model.load()
+        except SortieError as e:
+            return f"{s.name}: envelope map: {e}"
+        return {f: sigma_map(st.belief, s.settings, st.models, *axes[f]) for f in fines}
+
+    with cf.ThreadPoolExecutor(max_workers=min(len(flown), os.cpu_count() or 1)) as pool:
+        results = list(pool.map(sigmas, [s for s, _ in flown]))
+    kept = [(s, ts, r) for (s, ts), r in zip(flown, results, strict=True) if not isinstance(r, str)]
+    if skipped is not None:
+        skipped.extend(r for r in results if isinstance(r, str))
     for fine in fines:
-        # one set of axes for all, so that a policy's maps can be averaged and policies compared
-        mach, alpha = axes_for(loaded[0][0].settings, fine, [t for *_, ts in loaded for t in ts])
+        mach, alpha = axes[fine]
         maps: dict[str, list[EnvelopeMap]] = {}
-        for s, st, ts in loaded:
-            sigma = sigma_map(st.belief, s.settings, st.models, mach, alpha)
+        for s, ts, r in kept:
             maps.setdefault(policies[s.name], []).append(
-                EnvelopeMap(s.name, mach, alpha, sigma, ts)
+                EnvelopeMap(s.name, mach, alpha, r[fine], ts)
             )
-        if len(loaded) == 1:
-            out[fine] = maps[policies[loaded[0][0].name]]
-        else:
+        if len(kept) == 1:
+            out[fine] = maps[policies[kept[0][0].name]]
+        elif kept:
             out[fine] = [policy_envelope(pol, ms) for pol, ms in maps.items()]
     return out
 

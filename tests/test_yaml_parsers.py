@@ -34,6 +34,10 @@ def test_the_c_parser_reads_ftplans_files_as_the_python_one_does() -> None:
         ("a: &x [1, 2]\nb: *x\n", "anchors/aliases .* line 1"),
         ("k: 1\nm: !!str &a v\n", "anchors/aliases .* line 2"),
         ("[" * 3000 + "]" * 3000, "nested too deeply"),
+        (
+            "a:\n" + "".join("  " * i + f"b{i}:\n" for i in range(1, 300)) + "  " * 300 + "c: 1\n",
+            "nested too deeply",
+        ),
         ("a: [1, 2\n", "not valid YAML at line 2"),
     ],
 )
