@@ -6,6 +6,7 @@ already-scaled [0, 1] states (see scaling.InputScaling).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,22 +28,34 @@ class Matern52ARD:
         if not (np.isfinite(self.signal_variance) and self.signal_variance > 0):
             raise ValueError("signal variance must be positive and finite")
 
-    def _sq_dist(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        # ||a||^2 + ||b||^2 - 2 a.b on length-scaled inputs: one gemm instead of an (n, m, d) cube.
-        # In place (one n x m temporary besides the result): at n x m ~ 10^7 memory traffic, not
-        # flops, is the cost; the operations and their order are those of the plain expression.
+    def _sq_dist(
+        self, a: np.ndarray, b: np.ndarray, then: Callable[[np.ndarray], object] | None = None
+    ) -> np.ndarray:
+        """||a||^2 + ||b||^2 - 2 a.b on length-scaled inputs: one gemm instead of an (n, m, d)
+        cube, then the elementwise passes in place per row block that stays in cache (at
+        n x m ~ 10^7 memory traffic, not flops, is the cost), each block handed to `then` while
+        it is still there. Per element the operations and their order are those of the plain
+        expression, so the same bits."""
         a = a / self.length_scales
         b = b / self.length_scales
-        ab = a @ b.T
-        ab *= 2.0
-        d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :]
-        d2 -= ab
-        return np.maximum(d2, 0.0, out=d2)
+        d2 = a @ b.T
+        an, bn = (a * a).sum(1), (b * b).sum(1)
+        rows = max(1, _BLOCK_ELEMENTS // max(1, d2.shape[1]))
+        for lo in range(0, d2.shape[0], rows):
+            blk = d2[lo : lo + rows]
+            blk *= 2.0
+            sq = an[lo : lo + rows, None] + bn[None, :]
+            sq -= blk
+            np.maximum(sq, 0.0, out=blk)
+            if then is not None:
+                then(blk)
+        return d2
 
     @staticmethod
     def _matern(d2: np.ndarray, s2: float) -> np.ndarray:
         """s2 (1 + r5 + 5/3 d2) exp(-r5), r5 = sqrt(5 d2), computed in place over d2 in row
-        blocks that stay in cache (elementwise, so bit-identical to the one-line expression)."""
+        blocks that stay in cache (elementwise, so bit-identical to the one-line expression);
+        __call__ applies it to each block of _sq_dist while that block is in cache."""
         rows = max(1, _BLOCK_ELEMENTS // max(1, d2.shape[1]))
         for lo in range(0, d2.shape[0], rows):
             blk = d2[lo : lo + rows]
@@ -58,31 +71,12 @@ class Matern52ARD:
             blk[...] = r5
         return d2
 
-    def _covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """_matern(_sq_dist(a, b)) with the elementwise passes of both fused per row block (one
-        trip through memory instead of ~8 at n x m ~ 10^7): the one gemm is whole and every
-        element sees the same operations in the same order, so the same bits."""
-        a = a / self.length_scales
-        b = b / self.length_scales
-        k = a @ b.T
-        an, bn = (a * a).sum(1), (b * b).sum(1)
-        s2 = self.signal_variance
-        rows = max(1, _BLOCK_ELEMENTS // max(1, k.shape[1]))
-        for lo in range(0, k.shape[0], rows):
-            blk = k[lo : lo + rows]
-            blk *= 2.0
-            d2 = an[lo : lo + rows, None] + bn[None, :]
-            d2 -= blk
-            np.maximum(d2, 0.0, out=d2)
-            blk[...] = d2
-            self._matern(blk, s2)
-        return k
-
     def __call__(self, a: np.ndarray, b: np.ndarray | None = None) -> np.ndarray:
         """Cross-covariance matrix K(a, b), (len(a), len(b)); K(a, a) if b is None."""
         a = np.atleast_2d(np.asarray(a, float))
         bb = a if b is None else np.atleast_2d(np.asarray(b, float))
-        k = self._covariance(a, bb)
+        s2 = self.signal_variance
+        k = self._sq_dist(a, bb, then=lambda blk: self._matern(blk, s2))  # one trip through memory
         if b is None:
             np.fill_diagonal(k, self.signal_variance)  # exact r = 0 on the diagonal
         return k

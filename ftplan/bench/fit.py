@@ -154,7 +154,8 @@ def _sortie_rows(settings: Settings, data: GPBelief, n0: int, m: int, as_json: b
         zx, zu = data.train_scaled, rng.random((5000, data.x.shape[1]))
         kern = data.kernel
         t0 = time.perf_counter()
-        d2 = kern._sq_dist(zx, zu)
+        a, b = zx / kern.length_scales, zu / kern.length_scales  # the plain, one-pass-each form
+        d2 = np.maximum((a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * (a @ b.T), 0.0)
         r5 = np.sqrt(5.0 * d2)
         plain = kern.signal_variance * (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5)
         t_plain = time.perf_counter() - t0
