@@ -210,8 +210,8 @@ def _envelopes(
     axes = {fine: axes_for(flown[0][0].settings, fine, every) for fine in fines}
 
     def sigmas(s: Sortie) -> dict[bool, np.ndarray] | str:
-        # one belief in memory per thread (a campaign's 128 held together took ~3 GB); BLAS
-        # and numpy release the GIL, so two sorties' maps are computed at once
+        # one belief in memory per thread (a campaign's 128 held together took ~3 GB); two
+        # threads overlap what releases the GIL: 102 -> 92 s on the 128-sortie report
         try:
             st = s.model.load()
         except SortieError as e:
