@@ -97,6 +97,17 @@ def plain(obj: Any) -> Any:
     return obj
 
 
+def stat_key(path: Path) -> tuple[int, int, int] | None:
+    """(inode, mtime ns, size) of a file, None when it cannot be read: what the in-process
+    caches of files read or written key on. The files ftplan writes are atomic (a new inode) or
+    append-only (a new size), so any change to the content changes the key."""
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return None
+    return (st.st_ino, st.st_mtime_ns, st.st_size)
+
+
 def read_mapping(path: Path) -> dict[str, Any]:
     """A YAML file that must hold a mapping; one-line SortieError otherwise."""
     try:

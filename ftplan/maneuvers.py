@@ -11,6 +11,7 @@ predicted states in GP input space, base fuel and transition fuel (Sec. III, IV-
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -165,19 +166,30 @@ def synthesize(
 _SUBSTEPS = 10  # flight-path integration steps per output sample
 
 
-def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: float) -> Candidate:
-    """ftplan synthesis: the porpoise flown at constant Mach with its real flight path.
+@dataclass(frozen=True, eq=False)
+class ClimbPath:
+    """The porpoise's flight path at constant Mach: everything in the climb synthesis that
+    depends on the card and the flight settings alone, not on the fitted models (read-only
+    arrays, shared by every plan of every sortie in the process through `climb_path`)."""
 
-    gamma' = g (G - cos gamma) / V, h' = V sin gamma (V = M a(h), the pilot holds Mach), so
-    altitude, rho and qbar follow the pull-up's climb (300-8,000 ft on the stand-in); alpha
-    inverts the fitted lift model at the local qbar; Q = gamma' + alpha'; P, R the flown
-    wings-level means (AeroModels.lateral_rads); de from the fitted
-    elevator schedule (the trim law when there is none); fuel integrates the fuel-flow model
-    along the path (power form: climb and g cost fuel, with the engine's lag).
-    """
-    from ftplan.aero import FlightFeatures, elevator_inputs
+    time_s: np.ndarray
+    nz_g: np.ndarray
+    alt_ft: np.ndarray
+    vtrue_fps: np.ndarray
+    rho: np.ndarray
+    qbar: np.ndarray
+    gamma_rate: np.ndarray  # flight-path angle rate (rad/s)
+    hdot_fps: np.ndarray
+    ps_over_v: np.ndarray  # specific excess power over V (dimensionless)
 
-    flight, ac = settings.flight, settings.aircraft
+
+@functools.lru_cache(maxsize=1024)
+def climb_path(m: Maneuver, flight: Flight) -> ClimbPath:
+    """gamma' = g (G - cos gamma) / V, h' = V sin gamma (V = M a(h), the pilot holds Mach),
+    Euler-integrated at _SUBSTEPS per sample from level flight at the reference altitude.
+
+    Cached: every plan re-synthesizes all 136 cards after each model refit, but the path only
+    depends on (m, flight), both frozen; the Python loop was ~9% of a long sortie's CPU."""
     h0 = flight.reference_altitude_ft
     t, g = load_factor_profile(m, flight)
     dt = 1.0 / flight.sample_rate_hz / _SUBSTEPS
@@ -193,16 +205,45 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
             gam += G0_FPS2 * (gi - math.cos(gam)) / v * dt
             h += v * math.sin(gam) * dt
         gam_s[i], h_s[i] = gam, h
-    a_inf = speed_of_sound_fps(h_s)
-    v = m.mach * a_inf
+    v_s = m.mach * speed_of_sound_fps(h_s)
     rho = density_slugft3(h_s)
-    qbar = 0.5 * rho * v * v
+    path = ClimbPath(
+        time_s=t,
+        nz_g=g,
+        alt_ft=h_s,
+        vtrue_fps=v_s,
+        rho=rho,
+        qbar=0.5 * rho * v_s * v_s,
+        gamma_rate=G0_FPS2 * (g - np.cos(gam_s)) / v_s,
+        hdot_fps=v_s * np.sin(gam_s),
+        ps_over_v=np.sin(gam_s) + np.gradient(v_s, t) / G0_FPS2,
+    )
+    for a in vars(path).values():
+        a.flags.writeable = False
+    return path
+
+
+def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: float) -> Candidate:
+    """ftplan synthesis: the porpoise flown at constant Mach with its real flight path.
+
+    gamma' = g (G - cos gamma) / V, h' = V sin gamma (V = M a(h), the pilot holds Mach), so
+    altitude, rho and qbar follow the pull-up's climb (300-8,000 ft on the stand-in); alpha
+    inverts the fitted lift model at the local qbar; Q = gamma' + alpha'; P, R the flown
+    wings-level means (AeroModels.lateral_rads); de from the fitted
+    elevator schedule (the trim law when there is none); fuel integrates the fuel-flow model
+    along the path (power form: climb and g cost fuel, with the engine's lag).
+    """
+    from ftplan.aero import FlightFeatures, elevator_inputs
+
+    flight, ac = settings.flight, settings.aircraft
+    h0 = flight.reference_altitude_ft
+    path = climb_path(m, flight)
+    t, g, h_s, v, qbar = path.time_s, path.nz_g, path.alt_ft, path.vtrue_fps, path.qbar
     alpha = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
-    gamdot = G0_FPS2 * (g - np.cos(gam_s)) / v
-    q = gamdot + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
+    q = path.gamma_rate + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
     states = np.empty((t.size, 8))
     states[:, 0] = m.mach
-    states[:, 1] = rho
+    states[:, 1] = path.rho
     states[:, 2] = qbar
     p_rads, r_rads = models.lateral_rads or (0.0, 0.0)
     states[:, 3] = p_rads
@@ -221,7 +262,7 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
         time_s=t,
         mach=cols["mach"],
         alt_ft=h_s,
-        ps_over_v=np.sin(gam_s) + np.gradient(v, t) / G0_FPS2,
+        ps_over_v=path.ps_over_v,
         n_cl=g * g * w / (qbar * ac.wing_area_ft2),
         flow_pps=np.full(t.size, np.nan),
     )
@@ -229,7 +270,7 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
     level = float(models.fuel.flow_pps(m.mach, h0, 0.0, w / (qbar[0] * ac.wing_area_ft2)))
     return Candidate(
         m, states, float(np.trapezoid(flow, t)), duration_s(m, flight), level, t,
-        alt_ft=h_s, nz_g=g, hdot_fps=v * np.sin(gam_s),
+        alt_ft=h_s, nz_g=g, hdot_fps=path.hdot_fps,
     )  # fmt: skip
 
 

@@ -32,6 +32,7 @@ from ftplan.fileio import (
     read_json,
     read_mapping,
     read_npz,
+    stat_key,
 )
 from ftplan.maneuvers import Candidate, Maneuver
 
@@ -68,20 +69,12 @@ _BELIEF_CACHE: dict[Path, tuple[tuple[int, int, int], GPBelief]] = {}
 _BELIEF_CACHE_SIZE = 2
 
 
-def _stat_key(path: Path) -> tuple[int, int, int] | None:
-    try:
-        st = path.stat()
-    except OSError:
-        return None
-    return (st.st_ino, st.st_mtime_ns, st.st_size)
-
-
 def save_belief_file(belief: GPBelief, path: Path) -> None:
     """belief.to_npz(path), remembering the belief for load_belief (see _BELIEF_CACHE)."""
     path = Path(path).absolute()
     _BELIEF_CACHE.pop(path, None)
     belief.to_npz(path)
-    key = _stat_key(path)
+    key = stat_key(path)
     if belief.fresh and key is not None:
         _remember(path, key, belief)
 
@@ -96,15 +89,15 @@ def _remember(path: Path, key: tuple[int, int, int], belief: GPBelief) -> None:
 def load_belief(path: Path) -> GPBelief:
     where = Path(path).absolute()
     cached = _BELIEF_CACHE.get(where)
-    if cached is not None and cached[0] == _stat_key(where):
+    if cached is not None and cached[0] == stat_key(where):
         return cached[1].copy()  # a copy: the caller may condition it further
     read_npz(path, ("x", "y", "length_scales"))  # one-line error for a missing/corrupt file
-    key = _stat_key(where)
+    key = stat_key(where)
     try:
         belief = GPBelief.from_npz(path)
     except FtplanError as e:
         raise SortieError(str(e)) from None
-    if key is not None and key == _stat_key(where):  # what was read is what is there now
+    if key is not None and key == stat_key(where):  # what was read is what is there now
         _remember(where, key, belief)
     return belief
 

@@ -21,7 +21,7 @@ from ftplan.aero import (
 )
 from ftplan.atmosphere import G0_FPS2, speed_of_sound_fps
 from ftplan.config import CostModelSettings, load_settings
-from ftplan.maneuvers import Maneuver, commanded_g, synthesize
+from ftplan.maneuvers import Maneuver, climb_path, commanded_g, synthesize
 from ftplan.transition import AircraftState, TransitionFuelModel, features
 
 FTPLAN = CostModelSettings(
@@ -306,3 +306,19 @@ def test_trajectory_rms_interpolates_the_prediction_onto_the_flown_samples() -> 
     assert r["rms_de_deg"] == pytest.approx(1.0, abs=1e-9)
     assert r["rms_mach"] == pytest.approx(0.01, abs=1e-12)
     assert r["rms_nz_g"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_climb_path_is_shared_read_only_and_the_models_still_enter(ftplan_settings) -> None:
+    m = Maneuver(mach=0.6, gdot_up=1.0, gdot_down=-1.0, g_peak=3.0, g_min=0.0)
+    a = synthesize(m, _models(), ftplan_settings, weight_lb=22000.0)
+    b = synthesize(m, _models(), ftplan_settings, weight_lb=18000.0)
+    # one integration per (card, flight), shared: the path does not depend on weight or models
+    assert climb_path(m, ftplan_settings.flight) is climb_path(m, ftplan_settings.flight)
+    assert a.alt_ft is b.alt_ft and not a.alt_ft.flags.writeable
+    with pytest.raises(ValueError):
+        a.alt_ft[0] = 0.0  # a caller cannot corrupt the next plan's path
+    # ... but alpha does (lighter: less lift needed, less alpha at every g > 0 sample)
+    pull = a.nz_g > 1.5
+    assert np.all(b.states[pull, 6] < a.states[pull, 6])
+    other = dataclasses.replace(ftplan_settings.flight, steady_segment_s=4.0)
+    assert climb_path(m, other).time_s[-1] != a.time_s[-1]  # flight settings are in the key

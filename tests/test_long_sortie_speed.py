@@ -163,3 +163,37 @@ def test_campaign_refuses_both_budget_options_in_one_line(tmp_path) -> None:
     assert "Traceback" not in r.output and not (tmp_path / "c").exists()
     r = CliRunner().invoke(app, ["campaign", str(tmp_path / "d"), "--fuel-budgets", "x"])
     assert r.exit_code != 0 and "--fuel-budgets: 'x'" in r.output
+
+
+def test_cleaned_telemetry_cache_is_what_parsing_the_file_gives(tmp_path) -> None:
+    import shutil
+
+    from ftplan import acceptance
+    from ftplan.cycle.data import clean_telemetry
+    from ftplan.sortie import Sortie
+    from ftplan.telemetry.recorder import read_telemetry
+
+    shutil.copytree(Path(__file__).parents[1] / "sorties" / "example", tmp_path / "s")
+    sortie = Sortie.load(tmp_path / "s")
+    slot = next(s for s in sortie.slots() if s.recorded)
+    first, second = clean_telemetry(slot, sortie.settings), clean_telemetry(slot, sortie.settings)
+    oracle = acceptance.clean(read_telemetry(slot.telemetry_path), sortie.settings.aircraft)
+    for name, col in oracle.telemetry.columns.items():
+        np.testing.assert_array_equal(second[name], col)
+    assert first is not second and first.columns is not second.columns
+    with pytest.raises(ValueError):
+        second["mach"][0] = 9.0  # cached columns are read-only
+    second.columns["extra"] = np.zeros(1)  # a caller's own dict: the next read is unchanged
+    assert "extra" not in clean_telemetry(slot, sortie.settings)
+    # an in-place rewrite of the same size (the clock cannot tell) is read again
+    text = slot.telemetry_path.read_text()
+    lines = text.split("\n")
+    i = lines[0].split(",").index(next(c for c in lines[0].split(",") if c.startswith("mach ")))
+    cells = lines[1].split(",")
+    cells[i] = cells[i][:-1] + ("1" if cells[i][-1] != "1" else "2")
+    lines[1] = ",".join(cells)
+    slot.telemetry_path.write_text("\n".join(lines))
+    assert len("\n".join(lines)) == len(text)
+    changed = clean_telemetry(slot, sortie.settings)["mach"][0]
+    assert changed != first["mach"][0]
+    assert changed == float(cells[i])

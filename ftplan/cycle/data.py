@@ -3,25 +3,34 @@ aircraft was left (fuel, Mach), and the stand-in's truth on the grid (evaluation
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 
 from ftplan import acceptance
 from ftplan.belief import STATE_NAMES
+from ftplan.boundedio import read_bounded
 from ftplan.config import Settings
-from ftplan.errors import SortieError
+from ftplan.errors import ConfigError, SortieError
 from ftplan.fileio import read_mapping
 from ftplan.moment import cm_from_telemetry
+from ftplan.settings import Aircraft
 from ftplan.sortie import ManeuverSlot, Sortie
 from ftplan.telemetry.channels import CHANNELS
-from ftplan.telemetry.recorder import RecordingError, Telemetry, read_telemetry
+from ftplan.telemetry.recorder import RecordingError, Telemetry, parse_telemetry, read_telemetry
 
 
-def telemetry(slot: ManeuverSlot) -> Telemetry:
-    """A maneuver's recording, with every required column and at least two rows."""
+def telemetry(slot: ManeuverSlot, data: bytes | None = None) -> Telemetry:
+    """A maneuver's recording, with every required column and at least two rows (data: the
+    file's bytes, when already read)."""
     # not yet debriefed: the way on is to fly the card again (--force keeps the bad file aside)
     hint = "" if slot.updated else f"; `ftplan fly {slot.path.parent.parent} --force` redoes it"
     try:
-        tel = read_telemetry(slot.telemetry_path)
+        if data is None:
+            tel = read_telemetry(slot.telemetry_path)
+        else:
+            tel = parse_telemetry(data, Path(slot.telemetry_path))
     except RecordingError as e:
         raise SortieError(f"{e}{hint}") from None
     # The recorder always writes every channel's column (empty cells when not sent), so a
@@ -40,9 +49,41 @@ def telemetry(slot: ManeuverSlot) -> Telemetry:
     return tel
 
 
+# Cleaned recordings this process has read, by file: (the file's bytes, aircraft, telemetry).
+# Every update refits the cost models on all flown cards (cost_model.refit), which re-parsed
+# and re-cleaned each earlier recording once per card: O(cards^2), ~4% of a 60-card sortie.
+# Keyed on the bytes themselves (a read from the page cache and a compare), not on mtime: a
+# hit is what parsing the file would give, whatever wrote it. Entries are read-only, so a
+# caller cannot corrupt the next one's copy. Bounded: one long sortie's recordings per process.
+_CLEAN_CACHE: dict[Path, tuple[bytes, Aircraft, Telemetry]] = {}
+_CLEAN_CACHE_SIZE = 256
+
+
 def clean_telemetry(slot: ManeuverSlot, settings: Settings) -> Telemetry:
     """The rows of a recording that may reach the model (acceptance.clean)."""
-    return acceptance.clean(telemetry(slot), settings.aircraft).telemetry
+    path = Path(slot.telemetry_path).absolute()
+    try:
+        data = read_bounded(path)
+    except (ConfigError, OSError):
+        data = None  # telemetry() below says what is wrong with the file
+    hit = _CLEAN_CACHE.get(path)
+    if hit is not None and hit[0] == data and hit[1] == settings.aircraft:
+        return _view(hit[2])
+    tel = acceptance.clean(telemetry(slot, data), settings.aircraft).telemetry
+    if data is not None:
+        for col in tel.columns.values():
+            col.flags.writeable = False
+        _CLEAN_CACHE.pop(path, None)
+        _CLEAN_CACHE[path] = (data, settings.aircraft, tel)
+        while len(_CLEAN_CACHE) > _CLEAN_CACHE_SIZE:
+            _CLEAN_CACHE.pop(next(iter(_CLEAN_CACHE)))
+        return _view(tel)
+    return tel
+
+
+def _view(tel: Telemetry) -> Telemetry:
+    """A Telemetry of its own over the cached (read-only) columns."""
+    return dataclasses.replace(tel, columns=dict(tel.columns), units=dict(tel.units))
 
 
 def recording_source(sortie: Sortie, slot: ManeuverSlot) -> str:

@@ -47,8 +47,17 @@ class Verdict:
         return not self.reasons
 
 
-def assess(c: Candidate, models: AeroModels, settings: Settings, weight_lb: float) -> Verdict:
-    """The verdict on one synthesized candidate at the current weight."""
+def assess(
+    c: Candidate,
+    models: AeroModels,
+    settings: Settings,
+    weight_lb: float,
+    reach_memo: dict[tuple[float, float, tuple[float, float]], tuple[float, float]] | None = None,
+) -> Verdict:
+    """The verdict on one synthesized candidate at the current weight. reach_memo: the
+    load-factor reach by (Mach, altitude, span) for these models and weight, shared by the
+    candidates of one plan (the 136 cards ask ~70 distinct questions on the g_peak side: every
+    g_min and push-over rate after the same pull-up peaks at the same altitude)."""
     m, ac = c.maneuver, settings.aircraft
     limits = AircraftLimits.of(ac)
     reasons = check_maneuver(m, limits)
@@ -61,7 +70,11 @@ def assess(c: Candidate, models: AeroModels, settings: Settings, weight_lb: floa
         # at the altitude the synthesized pull-up (push-over) is at when it reaches g
         h = h0 if c.alt_ft is None or c.nz_g is None else float(c.alt_ft[np.argmax(sign * c.nz_g)])
         span = (min(g, 1.0), max(g, 1.0))
-        lo, hi = load_factor_reach(models, ac, m.mach, h, weight_lb, span)
+        memo = {} if reach_memo is None else reach_memo
+        key = (m.mach, h, span)
+        if key not in memo:
+            memo[key] = load_factor_reach(models, ac, m.mach, h, weight_lb, span)
+        lo, hi = memo[key]
         held = hi if sign > 0 else lo
         reach.append(held)
         if sign * (g - held) > tol + 1e-9:
@@ -78,8 +91,9 @@ def pruned_candidates(
 ) -> dict[int, str]:
     """Candidate index -> why it is pruned ('; '-joined reasons), for the planners."""
     out = {}
+    memo: dict[tuple[float, float, tuple[float, float]], tuple[float, float]] = {}
     for i, c in enumerate(cands):
-        v = assess(c, models, settings, weight_lb)
+        v = assess(c, models, settings, weight_lb, memo)
         if not v.ok:
             out[i] = "; ".join(v.reasons)
     return out

@@ -221,9 +221,16 @@ def read_telemetry(csv_path: str | Path) -> Telemetry:
     malformed raises RecordingError naming the file and line."""
     path = Path(csv_path)
     try:
-        text = read_bounded(path).decode("ascii")  # regular file, size cap: never a FIFO hang
+        data = read_bounded(path)  # regular file, size cap: never a FIFO hang
     except ConfigError as e:
         raise RecordingError(str(e)) from None
+    return parse_telemetry(data, path)
+
+
+def parse_telemetry(data: bytes, path: Path) -> Telemetry:
+    """A recorder CSV's bytes (read from `path`, named in errors) as read_telemetry reads them."""
+    try:
+        text = data.decode("ascii")
     except UnicodeDecodeError:
         raise RecordingError(f"{path}: not a telemetry CSV (non-ASCII bytes)") from None
     lines = text.split("\n")
