@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import blas
 
 from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
+from ftplan.belief.cholesky import lower_solve
 from ftplan.errors import ConfigError, NumericalError
 from ftplan.threads import one_blas_thread
 
@@ -182,7 +182,7 @@ def _wivr(
 
     # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
     # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
-    wv = _lower_solve(chol, kern(zt, np.vstack([zg, zu])))
+    wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
     w, v = wv[:, :n_eval], wv[:, n_eval:]
     var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
     # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
@@ -234,14 +234,6 @@ def _candidate_reduction(
     lc = _cholesky(s, jitter)
     t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
     return np.einsum("ij,ij->j", t, t)
-
-
-def _lower_solve(chol: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """L^-1 b for a C-ordered b (n, m), in b's memory: BLAS trsm from the right on b^T (b's
-    own bytes read in Fortran order), X L^T = b^T. LAPACK's trtrs (solve_triangular) would first
-    copy b to Fortran order and then solve from the left: 1.5x the time at n = 2,500,
-    m = 5,400, with results equal to ~1e-15 relative (a different but as exact operation order)."""
-    return blas.dtrsm(1.0, chol, b.T, side=1, lower=1, trans_a=1, overwrite_b=1).T
 
 
 def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -120,7 +120,7 @@ def axes_for(
 def sigma_map(
     belief: GPBelief, settings: Settings, models: AeroModels, mach: np.ndarray, alpha: np.ndarray
 ) -> np.ndarray:
-    _, var = belief.predict(slice_states(settings, models, mach, alpha))
+    var = belief.latent_variance(slice_states(settings, models, mach, alpha))
     return np.sqrt(var).reshape(alpha.size, mach.size)
 
 
@@ -307,14 +307,19 @@ def write_envelope_figures(envs: Sequence[EnvelopeMap], out: str | Path) -> list
             gridspec_kw={"height_ratios": [1, 4]},
             constrained_layout=True,
         )
-        mesh = ax.pcolormesh(env.mach, env.alpha_deg, env.sigma, shading="auto", cmap="viridis")
+        # rasterized: in the SVG the 5,900-cell mesh and the campaign maps' ~50,000 flown dots
+        # are one embedded image each, not an element per cell and per dot (the SVGs took
+        # 23 of the 128-sortie report's ~100 s); axes, labels and numbers stay vector
+        mesh = ax.pcolormesh(
+            env.mach, env.alpha_deg, env.sigma, shading="auto", cmap="viridis", rasterized=True
+        )
         fig.colorbar(mesh, ax=ax, label="posterior σ of Cm")
         by = env.cards_by_mach()
         cmap = plt.get_cmap("autumn")
         n_cards = max((t.index for t in env.tracks), default=1)
         for t in sorted(env.tracks, key=lambda t: t.kind == "baseline"):  # baseline on top
             colour = "white" if t.kind == "baseline" else cmap((t.index - 1) / max(n_cards - 1, 1))
-            ax.plot(t.mach, t.alpha_deg, ".", ms=1.5, color=colour, alpha=0.6)
+            ax.plot(t.mach, t.alpha_deg, ".", ms=1.5, color=colour, alpha=0.6, rasterized=True)
         if env.sorties == 1:  # card numbers, in flying order, above each Mach's tracks
             for ts in by.values():
                 low = min(ts, key=lambda t: t.alpha_deg.min() if t.alpha_deg.size else np.inf)
@@ -352,7 +357,7 @@ def write_envelope_figures(envs: Sequence[EnvelopeMap], out: str | Path) -> list
         if env.kind == "policy":
             label = f"policy, {env.sorties} sortie{'s' * (env.sorties > 1)}"
         top.set_title(
-            f"Envelope map: {env.name} ({label}); cards per Mach: grey baseline, orange planned",
+            f"Envelope map: {env.name} ({label})\ncards per Mach: grey baseline, orange planned",
             fontsize=10,
         )
         for suffix in ("png", "svg"):

@@ -151,13 +151,31 @@ def test_non_finite_candidate_states_are_named(settings, models, belief) -> None
 
 def test_lower_solve_is_lapacks_triangular_solve_in_place() -> None:
     # oracle: scipy's LAPACK trtrs; the BLAS right-side trsm works in b's own memory
-    from ftplan.acquisition import _lower_solve
+    from ftplan.belief.cholesky import lower_solve
 
     rng = np.random.default_rng(4)
     a = rng.random((300, 300))
     chol = np.linalg.cholesky(a @ a.T + 300 * np.eye(300))
     b = rng.standard_normal((300, 1100))
     ref = sla.solve_triangular(chol, b, lower=True)
-    out = _lower_solve(chol, b)
+    out = lower_solve(chol, b)
     assert out.shape == b.shape and np.shares_memory(out, b)
     np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-14)
+
+
+def test_latent_variance_is_predicts_variance(settings) -> None:
+    # oracle: R&W eq. 2.26 written out with a dense inverse, and predict's own variance
+    from ftplan.belief.gp import GPBelief
+
+    rng = np.random.default_rng(7)
+    x = rng.random((120, 8))
+    y = np.sin(3 * x[:, 6]) + rng.normal(0, 0.01, 120)
+    b = GPBelief.from_settings(x, y, settings, np.full(8, 0.4), 0.5)
+    xs = rng.random((300, 8))
+    var = b.latent_variance(xs)
+    zt, zs = b.train_scaled, b.scaled(xs)
+    k = b.kernel(zt) + b.observation_variance * np.eye(120)
+    ks = b.kernel(zt, zs)
+    dense = b.kernel.diag(xs) - np.einsum("ij,ij->j", ks, np.linalg.solve(k, ks))
+    np.testing.assert_allclose(var, np.maximum(dense, 0), rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(var, b.predict(xs)[1], rtol=1e-12, atol=1e-15)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood
+from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
@@ -179,6 +179,14 @@ class GPBelief:
         v = sla.solve_triangular(self._chol, ks, lower=True, check_finite=False)
         var = self.kernel.diag(xs) - np.einsum("ij,ij->j", v, v)
         return mu, np.maximum(var, 0.0)
+
+    def latent_variance(self, states: np.ndarray) -> np.ndarray:
+        """predict's variance alone, for maps of many states (the envelope's 5,900): the
+        triangular solve in the cross-covariance's own memory (lower_solve), equal to predict's
+        to ~1e-15 relative."""
+        xs = np.atleast_2d(np.asarray(states, float))
+        v = lower_solve(self._chol, self.kernel(self._z, self.scaled(xs)))
+        return np.maximum(self.kernel.diag(xs) - np.einsum("ij,ij->j", v, v), 0.0)
 
     def log_marginal_likelihood(self) -> float:
         return log_marginal_likelihood(self._chol, self._resid)
