@@ -37,6 +37,10 @@ class Card:
         return d
 
 
+TELEMETRY_FILE = "telemetry.csv"
+DEBRIEF_FILE = "debrief.yaml"
+
+
 @dataclass(frozen=True)
 class ManeuverSlot:
     """One maneuvers/NN_<kind>/ folder as found on disk."""
@@ -51,7 +55,7 @@ class ManeuverSlot:
 
     @property
     def telemetry_path(self) -> Path:
-        return self.path / "telemetry.csv"
+        return self.path / TELEMETRY_FILE
 
     @property
     def recording_path(self) -> Path:
@@ -59,7 +63,7 @@ class ManeuverSlot:
 
     @property
     def debrief_path(self) -> Path:
-        return self.path / "debrief.yaml"
+        return self.path / DEBRIEF_FILE
 
     @property
     def recorded(self) -> bool:

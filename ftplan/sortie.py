@@ -22,6 +22,7 @@ fsync, os.replace: ftplan.fileio).
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -38,7 +39,7 @@ from ftplan.eventlog import append_event, read_events
 from ftplan.fileio import atomic_write_yaml, now_iso, read_mapping
 from ftplan.limits import AircraftLimits, check_card
 from ftplan.lock import LOCK_FILE
-from ftplan.slot import Card, ManeuverSlot
+from ftplan.slot import DEBRIEF_FILE, TELEMETRY_FILE, Card, ManeuverSlot
 from ftplan.store import ModelStore
 from ftplan.telemetry.recorder import has_data_rows
 
@@ -208,32 +209,38 @@ class Sortie:
         root = self.path / "maneuvers"
         if not root.is_dir():
             raise SortieError(f"{root}: missing (the sortie folder is incomplete)")
+        # os.scandir and string paths: the cycle asks for the slots ~25 times per card, and
+        # pathlib's per-call overhead made this 5% of a 60-card sortie
+        with os.scandir(root) as it:
+            entries = sorted((e.name, e.is_dir()) for e in it if not e.name.startswith("."))
         found = []
-        for p in sorted(root.iterdir()):
-            if p.name.startswith("."):
-                continue
-            m = _SLOT_RE.match(p.name)
-            if not m or not p.is_dir():
+        for name, is_dir in entries:
+            m = _SLOT_RE.match(name)
+            if not m or not is_dir:
                 raise SortieError(
-                    f"{p}: unexpected entry (maneuver folders are NN_baseline or NN_planned)"
+                    f"{root / name}: unexpected entry (maneuver folders are NN_baseline or "
+                    "NN_planned)"
                 )
-            found.append(ManeuverSlot(int(m.group(1)), m.group(2), p))
+            found.append(ManeuverSlot(int(m.group(1)), m.group(2), root / name))
         for i, s in enumerate(found, start=1):
-            expected = self.slot_for(i)
-            if s.index != i or s.kind != expected.kind:
-                raise SortieError(f"{s.path}: out of sequence, expected {expected.path.name}")
+            kind = "baseline" if i <= self.n_baseline else "planned"
+            if s.index != i or s.kind != kind:
+                raise SortieError(f"{s.path}: out of sequence, expected {i:02d}_{kind}")
         # The cycle only ever adds a folder after the previous one was recorded and updated,
         # and update only runs on a recording: anything else is a file deleted or moved by
         # hand, and deriving the phase from it would fly a card twice or skip one.
-        for s in found:
-            if s.updated and not s.recorded:
+        folders = [os.path.join(str(root), s.path.name) for s in found]
+        recorded = [os.path.exists(os.path.join(f, TELEMETRY_FILE)) for f in folders]
+        updated = [os.path.exists(os.path.join(f, DEBRIEF_FILE)) for f in folders]
+        for s, rec, upd in zip(found, recorded, updated, strict=True):
+            if upd and not rec:
                 raise SortieError(
                     f"{s.telemetry_path}: missing although {s.debrief_path.name} exists "
                     "(moved or deleted by hand?); put the recording back"
                 )
-        for s in found[:-1]:
-            if not s.updated:
-                missing = s.debrief_path if s.recorded else s.telemetry_path
+        for s, rec, upd in zip(found[:-1], recorded, updated, strict=False):
+            if not upd:
+                missing = s.debrief_path if rec else s.telemetry_path
                 raise SortieError(
                     f"{missing}: missing although later maneuvers exist (moved or deleted by "
                     "hand?); put it back"
@@ -254,7 +261,8 @@ class Sortie:
             return Phase.UPDATE
         if last is not None and not last.recorded:
             return Phase.FLY
-        done = {k: sum(1 for s in slots if s.kind == k and s.updated) for k in KINDS}
+        # slots() checked that every folder but the last is updated, and the last is here
+        done = {k: sum(1 for s in slots if s.kind == k) for k in KINDS}
         if done["baseline"] < self.n_baseline:
             return Phase.FLY
         if not self.has_model:
