@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ftplan.config import DEFAULT_PROFILE, Settings, load_settings, with_fuel_budget
+from ftplan.durability import sync_deferred
 from ftplan.errors import ConfigError, FtplanError, SortieError
 from ftplan.fileio import atomic_write_text, move_aside, read_mapping
 from ftplan.sortie import POLICIES, Phase, Sortie
@@ -173,7 +174,9 @@ def _run_job(job: SortieJob) -> tuple[str, str | None]:
     from ftplan.threads import one_blas_thread
 
     try:
-        with one_blas_thread():  # also on a cluster worker started without the pinned env
+        # one os.sync() per sortie instead of an fsync per file (ftplan.durability): a
+        # campaign re-flies an incomplete sortie from its seed
+        with one_blas_thread(), sync_deferred():  # one_blas_thread: also on a cluster worker
             return fly_sortie(job), None
     except FtplanError as e:
         return job.path, " ".join(str(e).split())

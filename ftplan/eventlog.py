@@ -7,11 +7,11 @@ and skipped when read, so the log stays readable (ftplan.fileio.drop_torn_tail).
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 from ftplan.boundedio import read_bounded
+from ftplan.durability import sync_file
 from ftplan.errors import ConfigError, SortieError
 from ftplan.fileio import drop_torn_tail, now_iso, plain
 
@@ -24,7 +24,7 @@ def append_event(p: Path, event: str, fields: dict[str, Any]) -> None:
         drop_torn_tail(f)
         f.write(line.encode("utf-8"))
         f.flush()
-        os.fsync(f.fileno())
+        sync_file(f.fileno())
 
 
 def read_events(p: Path) -> list[dict[str, Any]]:

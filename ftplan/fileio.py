@@ -21,6 +21,7 @@ import yaml
 
 from ftplan.boundedio import check_regular, read_bounded
 from ftplan.config import read_yaml
+from ftplan.durability import sync_dir, sync_file
 from ftplan.errors import ConfigError, SortieError
 from ftplan.maneuvers import Maneuver
 
@@ -37,7 +38,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
-            os.fsync(f.fileno())
+            sync_file(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -47,13 +48,8 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 def fsync_dir(folder: Path) -> None:
-    # Make the rename itself durable; not every platform lets a folder be opened.
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+    """Make a rename in `folder` durable (ftplan.durability)."""
+    sync_dir(folder)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

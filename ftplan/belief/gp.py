@@ -23,6 +23,7 @@ from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
+from ftplan.durability import sync_file
 from ftplan.errors import FtplanError, NumericalError
 
 if TYPE_CHECKING:
@@ -253,7 +254,7 @@ class GPBelief:
                     jitter=np.asarray(self.jitter, float),
                 )
                 f.flush()
-                os.fsync(f.fileno())
+                sync_file(f.fileno())
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -21,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ftplan.boundedio import clip, read_bounded
+from ftplan.durability import sync_file
 from ftplan.errors import ConfigError, FtplanError
 from ftplan.fileio import move_aside
 from ftplan.telemetry.channels import CHANNELS, Channel
@@ -123,7 +123,7 @@ class Recorder:
     def _sync(self) -> None:
         self._f.flush()
         if self.fsync:
-            os.fsync(self._f.fileno())
+            sync_file(self._f.fileno())
         self.rows_flushed = self.rows
         self._last_sync = time.monotonic()
 
