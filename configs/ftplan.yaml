@@ -139,6 +139,10 @@ cost_model:                        # how a card's cost and trajectory are predic
   # a slower card (idle, then spool back up to level flow), with this prior
   transition_slow_prior: null
   lift: paper                      # paper: Prandtl-Glauert blend (App. A-1) | mach_linear
+  # ftplan (mach_linear): + C_L_q q cbar/(2V) in the lift fit, alpha solved with it along the
+  # synthesized path. Meets issue 8's alpha target but worsens true RMSE (1-16%), so no profile
+  # sets it: docs/trajectory-error.md
+  lift_pitch_rate: false
   synthesis: paper                 # paper: constant M, h, qbar, trim de (Sec. IV-D) | climb
   alpha_rate: central              # ftplan ("climb" only): q = gamma' + alpha', np.gradient | backward
   refit: false                     # ftplan: refit the aero models on all flown data after update

@@ -320,6 +320,8 @@ def _check_semantics(s: Settings, file: str) -> None:
     _check_pitch_authority(s.aircraft.pitch_authority, file)
     if cm.transition_sink_prior is not None and not cm.transition_sink_prior >= 0:
         raise ConfigError(f"{file}: cost_model.transition_sink_prior: need null or a number >= 0")
+    if cm.lift_pitch_rate and cm.lift != "mach_linear":
+        raise ConfigError(f"{file}: cost_model.lift_pitch_rate: needs lift: mach_linear")
     if cm.transition_slow_prior is not None and not (
         cm.transition_slow_prior >= 0 and cm.transition_sink_prior is not None
     ):

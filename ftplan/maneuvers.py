@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.signal import lfilter, lfilter_zi
 
 from ftplan.atmosphere import (
     G0_FPS2,
@@ -170,7 +171,8 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
 
     gamma' = g (G - cos gamma) / V, h' = V sin gamma (V = M a(h), the pilot holds Mach), so
     altitude, rho and qbar follow the pull-up's climb (300-8,000 ft on the stand-in); alpha
-    inverts the fitted lift model at the local qbar; Q = gamma' + alpha'; P, R the flown
+    inverts the fitted lift model at the local qbar (with a fitted pitch-rate lift, the lag it
+    makes: _alpha_with_pitch_rate_lift); Q = gamma' + alpha'; P, R the flown
     wings-level means (AeroModels.lateral_rads); de from the fitted
     elevator schedule (the trim law when there is none); fuel integrates the fuel-flow model
     along the path (power form: climb and g cost fuel, with the engine's lag).
@@ -197,9 +199,13 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
     v = m.mach * a_inf
     rho = density_slugft3(h_s)
     qbar = 0.5 * rho * v * v
-    alpha = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
     gamdot = G0_FPS2 * (g - np.cos(gam_s)) / v
-    q = gamdot + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
+    if models.lift.cq > 0.0:
+        alpha, alpha_dot = _alpha_with_pitch_rate_lift(m, models, settings, w, t, gam_s, h_s)
+        q = gamdot + alpha_dot
+    else:
+        alpha = models.lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)
+        q = gamdot + _alpha_rate(alpha, t, settings.cost_model.alpha_rate)
     states = np.empty((t.size, 8))
     states[:, 0] = m.mach
     states[:, 1] = rho
@@ -231,6 +237,48 @@ def _synthesize_climb(m: Maneuver, models: AeroModels, settings: Settings, w: fl
         m, states, float(np.trapezoid(flow, t)), duration_s(m, flight), level, t,
         alt_ft=h_s, nz_g=g, hdot_fps=v * np.sin(gam_s),
     )  # fmt: skip
+
+
+def _alpha_with_pitch_rate_lift(
+    m: Maneuver,
+    models: AeroModels,
+    settings: Settings,
+    w: float,
+    t: np.ndarray,
+    gam_s: np.ndarray,
+    h_s: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(alpha, alpha') at the samples with the pitch-rate lift C_L_q (cost_model.lift_pitch_rate).
+
+    C_L = C_L0(M) + s(M) alpha + C_L_q (gamma' + alpha') cbar / (2V) makes alpha a first-order
+    lag of u = A - tau gamma' (A the static inverse, tau = C_L_q cbar / (2 V s), ~0.09 s at
+    M0.5): tau alpha' + alpha = u. Solved on a grid _SUBSTEPS times finer than the samples (the
+    card's corners fall between them), exactly for u linear between grid points, with tau at its
+    mean over the card (V moves < 2% in the climb), from steady flight (alpha = u at t = 0). The
+    climb's gamma and h are interpolated onto the grid (smooth: integrals of G), G is commanded.
+    """
+    flight, ac, lift = settings.flight, settings.aircraft, models.lift
+    n_fine = (t.size - 1) * _SUBSTEPS + 1
+    step = (t[-1] - t[0]) / max(n_fine - 1, 1)
+    tf = t[0] + np.arange(n_fine) * step
+    gam, h = np.interp(tf, t, gam_s), np.interp(tf, t, h_s)
+    g = commanded_g(m, flight, tf)
+    v = m.mach * speed_of_sound_fps(h)
+    qbar = 0.5 * density_slugft3(h) * v * v
+    slope = float(lift.slope(m.mach))
+    static = lift.alpha(g * w / (qbar * ac.wing_area_ft2), m.mach)  # also the slope check
+    tau_f = lift.cq * ac.mean_chord_ft / (2.0 * v * slope)
+    u = static - tau_f * G0_FPS2 * (g - np.cos(gam)) / v
+    tau = float(np.mean(tau_f))
+    if n_fine < 2:
+        return u[:1].copy(), np.zeros(1)
+    e = math.exp(-step / tau)
+    beta = tau / step * (1.0 - e)
+    # alpha[k+1] = e alpha[k] + (1 - beta) u[k+1] + (beta - e) u[k] (exact, u piecewise linear)
+    b, a = [1.0 - beta, beta - e], [1.0, -e]
+    alpha, _ = lfilter(b, a, u, zi=lfilter_zi(b, a) * u[0])
+    keep = slice(0, n_fine, _SUBSTEPS)
+    return alpha[keep], ((u - alpha) / tau)[keep]
 
 
 def _alpha_rate(alpha: np.ndarray, t: np.ndarray, how: str) -> np.ndarray:

@@ -146,6 +146,9 @@ class CostModelSettings:
       transition_slow_prior (not None, with the sink term) a constant per deceleration.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
+    lift_pitch_rate: ("mach_linear" only) add the pitch-rate lift C_L_q qhat, qhat = q cbar/(2V),
+      to the lift fit; the "climb" synthesis then solves alpha along the path with it (the
+      first-order lag of alpha behind the static inverse that C_L_q makes, q = gamma' + alpha').
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
       path, altitude, rho and qbar follow the pull-up at constant Mach, de from the fitted
       elevator schedule.
@@ -164,6 +167,7 @@ class CostModelSettings:
     transition_sink_prior: float | None = None
     transition_slow_prior: float | None = None
     lift: str = "paper"
+    lift_pitch_rate: bool = False
     synthesis: str = "paper"
     alpha_rate: str = "central"
     refit: bool = False

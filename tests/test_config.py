@@ -51,6 +51,10 @@ def _write(tmp_path: Path, mutate) -> Path:
             lambda d: d["cost_model"].__setitem__("transition_slow_prior", 3.9),
             "cost_model.transition_slow_prior: need null, or a number >= 0 with a",
         ),
+        (
+            lambda d: d["cost_model"].__setitem__("lift_pitch_rate", True),
+            "cost_model.lift_pitch_rate: needs lift: mach_linear",
+        ),
     ],
 )
 def test_bad_config_names_file_and_field(tmp_path, mutate, needle):

@@ -80,11 +80,12 @@ def steady_points(
     n = np.asarray(nz_g, float)
     v = mach * float(speed_of_sound_fps(alt_ft))
     qbar = float(dynamic_pressure_psf(mach, alt_ft))
-    alpha = models.lift.alpha(n * weight_lb / (qbar * aircraft.wing_area_ft2), mach)
     q = (n - 1.0) * G0_FPS2 / v
+    qhat = q * aircraft.mean_chord_ft / (2.0 * v)
+    # a steady pull pitches at q: with a pitch-rate lift fitted, part of the lift is C_L_q qhat
+    alpha = models.lift.alpha(n * weight_lb / (qbar * aircraft.wing_area_ft2), mach, qhat)
     machs = np.full(n.shape, float(mach))
     if models.elevator is not None:
-        qhat = q * aircraft.mean_chord_ft / (2.0 * v)
         de = models.elevator.de_rad(alpha, machs, qhat, np.zeros_like(n))
     else:
         de = np.full(n.shape, float(models.trim.de_rad(qbar)))

@@ -62,7 +62,7 @@ class AeroModels:
         cm = settings.cost_model
         need = ("time_s", "mach", "qbar_psf", "alpha_rad", "de_rad", "nz_g", "alt_ft")
         need += ("fuel_flow_pps", "fuel_lb")
-        if cm.fuel_flow == "power" or cm.synthesis == "climb":
+        if cm.fuel_flow == "power" or cm.synthesis == "climb" or cm.lift_pitch_rate:
             need += ("vtrue_fps", "q_rads", "p_rads", "r_rads")
         cols: dict[str, list[np.ndarray]] = {k: [] for k in need}
         steady: list[np.ndarray] = []
@@ -85,11 +85,14 @@ class AeroModels:
         weight = ac.zero_fuel_weight_lb + c["fuel_lb"]
         cl = cl_from_load_factor(c["nz_g"], weight, c["qbar_psf"], ac.wing_area_ft2)
         ok = c["qbar_psf"] > 1.0
+        qhat = None
+        if cm.lift_pitch_rate:  # qhat = q cbar / (2 V), the pitch-rate lift's regressor
+            qhat = (c["q_rads"] * ac.mean_chord_ft / (2.0 * c["vtrue_fps"]))[ok]
         lift = LiftModel(
             mach_transition=settings.lift_model.mach_transition,
             transition_width=settings.lift_model.transition_width,
             form=cm.lift,
-        ).fit(cl[ok], c["alpha_rad"][ok], c["mach"][ok])
+        ).fit(cl[ok], c["alpha_rad"][ok], c["mach"][ok], qhat)
         if cm.fuel_flow == "power":
             feats = [
                 FlightFeatures.from_columns(fr, ac.zero_fuel_weight_lb, ac.wing_area_ft2)
@@ -142,6 +145,8 @@ class AeroModels:
         }
         if self.lift.form != "paper":
             lift.update(form=self.lift.form, c1=self.lift.c1, a1=self.lift.a1)
+        if self.lift.cq:
+            lift["cq"] = self.lift.cq
         fuel: dict[str, Any] = {"beta": list(self.fuel.beta)}
         if self.fuel.lag_s:
             fuel["lag_s"] = self.fuel.lag_s
