@@ -177,6 +177,12 @@ def _wivr(
         owner_bad = int(np.searchsorted(np.cumsum(sizes), bad, side="right"))
         raise NumericalError(f"candidate {owner_bad} has non-finite states (check the aero fit)")
     first, inverse = _distinct_rows(np.round(allz / _MERGE_RESOLUTION))
+    # number the distinct states in order of first appearance: each candidate's own states
+    # are then one run of columns of V (a slice, not a scattered gather, per candidate below)
+    by_appearance = np.argsort(first, kind="stable")
+    relabel = np.empty_like(by_appearance)
+    relabel[by_appearance] = np.arange(by_appearance.size)
+    first, inverse = first[by_appearance], relabel[inverse]
     zu = allz[first]
     u = zu.shape[0]
 
@@ -228,12 +234,24 @@ def _candidate_reduction(
     if s_all is not None:
         s = s_all[np.ix_(idx, idx)]
     else:
-        va = v[:, idx]
+        va = _columns(v, idx)
         s = kern(zu[idx]) - va.T @ va
     s[np.diag_indices_from(s)] += noise / counts
     lc = _cholesky(s, jitter)
-    t = sla.solve_triangular(lc, ct[idx], lower=True, check_finite=False)
+    t = lower_solve(lc, ct[idx])  # ct[idx] is a fresh copy: solved in its own memory
     return np.einsum("ij,ij->j", t, t)
+
+
+def _columns(v: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """v[:, idx] for sorted idx: the runs of consecutive indices as slices (a candidate's own
+    states are one run, the states it shares with earlier candidates a few more)."""
+    cuts = np.flatnonzero(np.diff(idx) != 1) + 1
+    if cuts.size == 0:
+        return v[:, idx[0] : idx[-1] + 1]
+    if cuts.size > 8:
+        return v[:, idx]
+    runs = np.split(idx, cuts)
+    return np.hstack([v[:, r[0] : r[-1] + 1] for r in runs])
 
 
 def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -112,7 +112,10 @@ def axes_for(
     a1 = max([max(a), *(float(f.max()) for f in flown)])
     m0, m1 = min(m), max(m)
     if fine:
-        return np.linspace(m0 - 0.05, m1 + 0.05, 61), np.linspace(a0 - 0.5, a1 + 0.5, 97)
+        # 41 x 65 nodes (0.015 Mach x ~0.45 deg), drawn with Gouraud shading: sigma is smooth
+        # on these scales (its length scales span ~0.2 Mach and several degrees), and each node
+        # costs a triangular solve per sortie (a campaign report solves 128 beliefs)
+        return np.linspace(m0 - 0.05, m1 + 0.05, 41), np.linspace(a0 - 0.5, a1 + 0.5, 65)
     top, bottom = 2.0 * np.ceil(a1 / 2.0), 2.0 * np.floor(a0 / 2.0)
     return np.round(np.arange(m0, m1 + 1e-9, 0.05), 3), np.arange(top, bottom - 1e-9, -2.0)
 
@@ -311,7 +314,7 @@ def write_envelope_figures(envs: Sequence[EnvelopeMap], out: str | Path) -> list
         # are one embedded image each, not an element per cell and per dot (the SVGs took
         # 23 of the 128-sortie report's ~100 s); axes, labels and numbers stay vector
         mesh = ax.pcolormesh(
-            env.mach, env.alpha_deg, env.sigma, shading="auto", cmap="viridis", rasterized=True
+            env.mach, env.alpha_deg, env.sigma, shading="gouraud", cmap="viridis", rasterized=True
         )
         fig.colorbar(mesh, ax=ax, label="posterior σ of Cm")
         by = env.cards_by_mach()

@@ -18,7 +18,7 @@ cm_methods:
 - moment
 - moment
 - moment
-fit_seconds: 5.3534611809991475
+fit_seconds: 4.207458677999966
 profile: paper
 calibration:
   true_rmse: 0.051074083651662716
@@ -32,4 +32,4 @@ calibration:
     '0.8': 0.032042604497012725
     '0.9': 0.03008604118299874
     '1': 0.11006558030475211
-fitted: '2026-12-15T20:28:47Z'
+fitted: '2026-12-15T23:22:20Z'

@@ -54,6 +54,6 @@ rms_alpha_deg: 0.9518711232387073
 rms_de_deg: 1.1663244026840531
 rms_mach: 0.0026221796460348785
 rms_nz_g: 0.05940689581653559
-dU_predicted: 0.3314307178496071
+dU_predicted: 0.33143071784960704
 dropped_rows: {}
 accepted_partial: []

@@ -54,6 +54,6 @@ rms_alpha_deg: 0.6839567046121834
 rms_de_deg: 1.2237787586673585
 rms_mach: 0.0035473654860968323
 rms_nz_g: 0.14578578463003708
-dU_predicted: 0.2646416645379521
+dU_predicted: 0.26464166453795224
 dropped_rows: {}
 accepted_partial: []
