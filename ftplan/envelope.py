@@ -310,7 +310,7 @@ def write_envelope_figures(envs: Sequence[EnvelopeMap], out: str | Path) -> list
             gridspec_kw={"height_ratios": [1, 4]},
             constrained_layout=True,
         )
-        # rasterized: in the SVG the 5,900-cell mesh and the campaign maps' ~50,000 flown dots
+        # rasterized: in the SVG the 2,665-node mesh and the campaign maps' ~50,000 flown dots
         # are one embedded image each, not an element per cell and per dot (the SVGs took
         # 23 of the 128-sortie report's ~100 s); axes, labels and numbers stay vector
         mesh = ax.pcolormesh(

@@ -44,12 +44,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-    fsync_dir(path.parent)
-
-
-def fsync_dir(folder: Path) -> None:
-    """Make a rename in `folder` durable (ftplan.durability)."""
-    sync_dir(folder)
+    sync_dir(path.parent)
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -94,9 +89,9 @@ def plain(obj: Any) -> Any:
 
 
 def stat_key(path: Path) -> tuple[int, int, int] | None:
-    """(inode, mtime ns, size) of a file, None when it cannot be read: what the in-process
-    caches of files read or written key on. The files ftplan writes are atomic (a new inode) or
-    append-only (a new size), so any change to the content changes the key."""
+    """(inode, mtime ns, size) of a file, None when it cannot be read: what the belief cache
+    (store.load_belief) keys on. The files ftplan writes are atomic (a new inode) or append-only
+    (a new size), so any change ftplan makes to the content changes the key."""
     try:
         st = Path(path).stat()
     except OSError:
@@ -156,7 +151,7 @@ def move_aside(path: Path) -> Path:
         n += 1
         dest = dest.with_name(f"{path.stem}-{stamp}-{n}{path.suffix}")
     os.replace(path, dest)
-    fsync_dir(path.parent)
+    sync_dir(path.parent)
     return dest
 
 

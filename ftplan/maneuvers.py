@@ -176,6 +176,7 @@ class ClimbPath:
     time_s: np.ndarray
     nz_g: np.ndarray
     alt_ft: np.ndarray
+    gamma_rad: np.ndarray  # flight-path angle
     vtrue_fps: np.ndarray
     rho: np.ndarray
     qbar: np.ndarray
@@ -212,6 +213,7 @@ def climb_path(m: Maneuver, flight: Flight) -> ClimbPath:
         time_s=t,
         nz_g=g,
         alt_ft=h_s,
+        gamma_rad=gam_s,
         vtrue_fps=v_s,
         rho=rho,
         qbar=0.5 * rho * v_s * v_s,
@@ -297,7 +299,7 @@ def _alpha_with_pitch_rate_lift(
     climb's gamma and h are interpolated onto the grid (smooth: integrals of G), G is commanded.
     """
     flight, ac, lift = settings.flight, settings.aircraft, models.lift
-    t, gam_s = path.time_s, np.arcsin(path.hdot_fps / path.vtrue_fps)
+    t, gam_s = path.time_s, path.gamma_rad
     n_fine = (t.size - 1) * _SUBSTEPS + 1
     step = (t[-1] - t[0]) / max(n_fine - 1, 1)
     tf = t[0] + np.arange(n_fine) * step

@@ -229,7 +229,7 @@ class Sortie:
         # The cycle only ever adds a folder after the previous one was recorded and updated,
         # and update only runs on a recording: anything else is a file deleted or moved by
         # hand, and deriving the phase from it would fly a card twice or skip one.
-        folders = [os.path.join(str(root), s.path.name) for s in found]
+        folders = [str(s.path) for s in found]
         recorded = [os.path.exists(os.path.join(f, TELEMETRY_FILE)) for f in folders]
         updated = [os.path.exists(os.path.join(f, DEBRIEF_FILE)) for f in folders]
         for s, rec, upd in zip(found, recorded, updated, strict=True):

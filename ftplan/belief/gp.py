@@ -182,7 +182,7 @@ class GPBelief:
         return mu, np.maximum(var, 0.0)
 
     def latent_variance(self, states: np.ndarray) -> np.ndarray:
-        """predict's variance alone, for maps of many states (the envelope's 5,900): the
+        """predict's variance alone, for maps of many states (the envelope's 2,665): the
         triangular solve in the cross-covariance's own memory (lower_solve), equal to predict's
         to ~1e-15 relative."""
         xs = np.atleast_2d(np.asarray(states, float))

@@ -65,12 +65,12 @@ def assess(
         return Verdict(m.id, tuple(reasons))
     h0 = settings.flight.reference_altitude_ft
     tol = settings.feasibility.tolerance_g
+    memo = {} if reach_memo is None else reach_memo
     reach: list[float] = []
     for sign, g in ((1, m.g_peak), (-1, m.g_min)):
         # at the altitude the synthesized pull-up (push-over) is at when it reaches g
         h = h0 if c.alt_ft is None or c.nz_g is None else float(c.alt_ft[np.argmax(sign * c.nz_g)])
         span = (min(g, 1.0), max(g, 1.0))
-        memo = {} if reach_memo is None else reach_memo
         key = (m.mach, h, span)
         if key not in memo:
             memo[key] = load_factor_reach(models, ac, m.mach, h, weight_lb, span)
