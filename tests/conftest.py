@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
-from ftplan.config import Settings, load_settings
-from ftplan.maneuvers import Candidate, action_space, synthesize
+from ftplan.maneuvers.profile import action_space
+from ftplan.maneuvers.synthesis import Candidate, synthesize
+from ftplan.settings import Settings, load_settings
 
 
 @pytest.fixture(scope="session")
@@ -52,7 +53,7 @@ def t38_fitted(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """
     from ftplan.cycle import fit_baseline
     from ftplan.importer import import_flight_test
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     root = tmp_path_factory.mktemp("t38")
     shutil.copy(T38_EXTRACT, root / "rollercoasters.csv")

@@ -66,7 +66,7 @@ def rederive(original: Path, work: Path) -> Path:
     With one BLAS thread, as `ftplan campaign` flies (and flew the example): OpenBLAS sums in
     another order with two threads, which moves U, J_acq and dU by ~1e-13 relative."""
     import ftplan.cycle  # noqa: F401 - scipy's BLAS must be loaded for the limit to reach it
-    from ftplan.threads import one_blas_thread
+    from ftplan.core.threads import one_blas_thread
 
     with one_blas_thread():
         return _rederive(original, work)
@@ -74,7 +74,7 @@ def rederive(original: Path, work: Path) -> Path:
 
 def _rederive(original: Path, work: Path) -> Path:
     from ftplan import cycle
-    from ftplan.sortie import Phase, Sortie
+    from ftplan.sortie.folder import Phase, Sortie
 
     shutil.rmtree(work, ignore_errors=True)
     stash = work.parent / f"{work.name}.recorded"

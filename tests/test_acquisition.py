@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from ftplan.acquisition import (
+from ftplan.belief.gp import GPBelief
+from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
+from ftplan.core.errors import ConfigError, NumericalError
+from ftplan.planners.acquisition import (
     evaluation_grid,
     grid_weights,
     j_acq,
@@ -16,9 +19,6 @@ from ftplan.acquisition import (
     variance_reductions,
     wivr,
 )
-from ftplan.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
-from ftplan.belief.gp import GPBelief
-from ftplan.errors import ConfigError, NumericalError
 
 LENGTH_SCALES = np.array([0.3, 0.5, 0.4, 1.0, 0.3, 1.0, 0.25, 0.5])
 

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel, cl_from_load_factor
-from ftplan.errors import FtplanError
-from ftplan.maneuvers import synthesize
+from ftplan.core.errors import FtplanError
+from ftplan.maneuvers.synthesis import synthesize
 
 TRUE_LIFT = {"cl0": 0.04, "a0": 3.2, "b0": 2.1}
 

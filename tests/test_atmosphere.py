@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ftplan.atmosphere import (
+from ftplan.core.atmosphere import (
     FT_PER_M,
     density_slugft3,
     pressure_psf,

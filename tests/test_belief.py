@@ -14,7 +14,7 @@ from ftplan.belief.gp import BeliefFileError, GPBelief, morelli_mean_from_settin
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
-from ftplan.errors import NumericalError
+from ftplan.core.errors import NumericalError
 
 LENGTH_SCALES = np.array([0.3, 0.5, 0.4, 2.0, 0.25, 2.0, 0.2, 0.6])
 
@@ -277,16 +277,6 @@ def test_paper_fit_unchanged_by_the_new_keys(settings, data) -> None:
     belief = GPBelief.fit(x, y, settings)
     np.testing.assert_allclose(belief.scaling.lower, x.min(0))
     assert belief.noise_variance == settings.gp.noise_variance
-
-
-def test_ridge_mean_tends_to_least_squares_and_to_the_prior(settings, data) -> None:
-    x, y, _ = data
-    prior = morelli_mean_from_settings(settings)
-    f = prior.features(x)
-    lstsq = np.linalg.lstsq(f, y, rcond=None)[0]
-    np.testing.assert_allclose(prior.ridge_fit(x, y, 1e-9).theta, lstsq, rtol=1e-4, atol=1e-6)
-    np.testing.assert_allclose(prior.ridge_fit(x, y, 1e9).theta, prior.theta, rtol=1e-6)
-    np.testing.assert_allclose(f @ np.asarray(prior.theta), prior(x))
 
 
 def test_refit_cap_limits_the_work_not_the_direction(ftplan_settings, data) -> None:

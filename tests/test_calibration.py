@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from ftplan.calibration import grid_calibration, heldout_check
+from ftplan.belief.calibration import grid_calibration, heldout_check
 
 
 def test_grid_metrics_against_scipy_and_by_hand():

@@ -9,8 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from ftplan.cli import app
-from ftplan.fileio import read_mapping
-from ftplan.sortie import Phase, Sortie
+from ftplan.core.fileio import read_mapping
+from ftplan.sortie.folder import Phase, Sortie
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(400)]
 
@@ -79,7 +79,7 @@ def test_any_executor_and_resume(tmp_path):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    from ftplan.campaign import run_campaign
+    from ftplan.campaign.run import run_campaign
 
     out = tmp_path / "c"
     with cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as ex:
@@ -105,10 +105,10 @@ def test_every_sortie_of_a_campaign_has_the_config_snapshot_of_its_start(tmp_pat
     import pickle
     import shutil
 
-    import ftplan.sources
-    from ftplan.campaign import run_campaign
-    from ftplan.config import DEFAULT_CONFIG
-    from ftplan.errors import FtplanError
+    import ftplan.campaign.run
+    from ftplan.campaign.run import run_campaign
+    from ftplan.core.errors import FtplanError
+    from ftplan.settings import DEFAULT_CONFIG
 
     cfg = tmp_path / "ftplan.yaml"  # its aircraft / coefficient files resolve in configs/
     shutil.copy(DEFAULT_CONFIG, cfg)
@@ -137,7 +137,7 @@ def test_every_sortie_of_a_campaign_has_the_config_snapshot_of_its_start(tmp_pat
     def stop_after_creation(*args, **kwargs):
         raise FtplanError("stopped after creation")
 
-    monkeypatch.setattr(ftplan.sources, "make_standin", stop_after_creation)
+    monkeypatch.setattr(ftplan.campaign.run, "make_standin", stop_after_creation)
     res = run_campaign(
         tmp_path / "c", ["fixed", "greedy", "mcts"], 1, config=cfg, executor=EditingSerial()
     )

@@ -51,7 +51,7 @@ def test_new_with_a_fuel_budget_records_it(tmp_path):
     r = _run("new", tmp_path / "s", "--policy", "lookahead", "--fuel-budget", "1500",
              "--fuel-reserve", "50")  # fmt: skip
     assert r.exit_code == 0, r.output
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     fb = Sortie.load(tmp_path / "s").settings.fuel_budget
     assert (fb.budget_lb, fb.reserve_lb) == (1500.0, 50.0)

@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
-from ftplan.campaign import SortieJob, run_campaign
+from ftplan.campaign.run import SortieJob, run_campaign
 from ftplan.cli import app
 from ftplan.report import build_report
 
@@ -39,7 +39,7 @@ def test_local_cluster_equals_process_pool_and_survives_a_dying_worker(tmp_path)
     import dask
     import distributed  # noqa: F401  (its config defaults must exist before dask.config.set)
 
-    from ftplan.cluster import dask_executor
+    from ftplan.campaign.cluster import dask_executor
 
     pool = run_campaign(tmp_path / "pool", POLICIES, 1, workers=2, **ARGS)
     assert pool.failures == []
@@ -75,9 +75,9 @@ def test_bad_scheduler_is_one_line(tmp_path, monkeypatch):
     res = runner.invoke(app, ["campaign", str(tmp_path / "c"), "--scheduler", "nonsense"])
     assert res.exit_code != 0
     assert res.stderr.strip().startswith("ftplan: error: --scheduler 'nonsense': expected")
-    import ftplan.cluster
+    import ftplan.campaign.cluster
 
-    monkeypatch.setattr(ftplan.cluster, "CONNECT_TIMEOUT_S", 1)
+    monkeypatch.setattr(ftplan.campaign.cluster, "CONNECT_TIMEOUT_S", 1)
     res = runner.invoke(app, ["campaign", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9"])
     assert res.exit_code != 0 and "cannot reach the scheduler" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1

@@ -3,9 +3,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ftplan.config import load_settings
-from ftplan.errors import ConfigError
-from ftplan.maneuvers import Maneuver, commanded_g, load_factor_profile
+from ftplan.core.errors import ConfigError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g, load_factor_profile
+from ftplan.settings import PROFILE_DIR, load_settings
 
 
 def test_paper_numbers(settings):
@@ -48,12 +49,12 @@ def _write(tmp_path: Path, mutate) -> Path:
         (lambda d: d.__setitem__("bogus", 1), ".yaml: unknown field(s) bogus"),  # not ": : "
         (lambda d: d["baseline"][0].__setitem__("g_peak", 0.5), "baseline[0]: bad maneuver"),
         (  # the deceleration term is the sixth column: it needs the sink term's fifth
-            lambda d: d["cost_model"].__setitem__("transition_slow_prior", 3.9),
+            lambda d: d["cost_model"].__setitem__("transition_sink_prior", None),
             "cost_model.transition_slow_prior: need null, or a number >= 0 with a",
         ),
-        (
+        (  # a retired option switched on cannot be reproduced: refused, not ignored
             lambda d: d["cost_model"].__setitem__("lift_pitch_rate", True),
-            "cost_model.lift_pitch_rate: needs lift: mach_linear",
+            "cost_model.lift_pitch_rate: True is retired",
         ),
     ],
 )
@@ -89,6 +90,31 @@ def test_older_snapshot_with_the_retired_mcts_seed_loads_with_a_note(tmp_path, s
     assert "mcts.seed ignored" in load_settings(sample).notes[0]
 
 
+@pytest.mark.parametrize(
+    ("block", "key", "off", "on"),
+    [
+        ("gp", "train_stride", 1, 2),
+        ("gp", "mean", "prior", "ridge"),
+        ("cost_model", "lift_pitch_rate", False, True),
+    ],
+)
+def test_options_retired_in_round_6_load_off_and_refuse_on(tmp_path, settings, block, key, off, on):
+    """Issue 21 retired options no shipped profile selected: a snapshot that had one off still
+    loads (a note), one that had it on cannot be reproduced by this code (a one-line error)."""
+    snap = settings.to_dict()
+    snap[block][key] = off
+    p = tmp_path / "config.yaml"
+    p.write_text(yaml.safe_dump(snap))
+    back = load_settings(p)
+    assert back.to_dict() == settings.to_dict() and f"{block}.{key} ignored" in back.notes[0]
+    snap[block][key] = on
+    p.write_text(yaml.safe_dump(snap))
+    with pytest.raises(ConfigError) as e:
+        load_settings(p)
+    msg = str(e.value).replace("'", "")
+    assert f"{block}.{key}: {on} is retired" in msg and "\n" not in msg
+
+
 def test_a_misspelt_mcts_key_is_still_an_error(tmp_path):
     p = _write(tmp_path, lambda d: d["mcts"].__setitem__("sed", 0))
     with pytest.raises(ConfigError, match=r"mcts: unknown field\(s\) sed"):
@@ -113,15 +139,16 @@ def test_not_yaml(tmp_path):
 # --------------------------------------------------------------------------- profiles
 
 
-def test_paper_profile_is_the_base_file(settings):
+def test_ftplan_profile_is_the_base_file(ftplan_settings):
     base = load_settings()
-    assert settings.profile == "paper" and base.profile == "paper"
-    assert settings.to_dict() == base.to_dict()
+    assert ftplan_settings.profile == "ftplan" and base.profile == "ftplan"
+    assert ftplan_settings.to_dict() == base.to_dict()
+    assert yaml.safe_load((PROFILE_DIR / "ftplan.yaml").read_text()) == {}
 
 
-def test_ftplan_profile_overlays_the_base(settings, ftplan_settings):
+def test_paper_profile_overlays_the_base(settings, ftplan_settings):
     a, b = settings.to_dict(), ftplan_settings.to_dict()
-    assert b["profile"] == "ftplan"
+    assert a["profile"] == "paper" and b["profile"] == "ftplan"
     assert b["gp"]["optimizer"] == "map-lbfgsb" and b["gp"]["scaling"] == "envelope"
     # deep merge: keys the overlay leaves alone keep the base's values, in the same block too
     assert b["gp"]["kernel"] == a["gp"]["kernel"]
@@ -130,6 +157,8 @@ def test_ftplan_profile_overlays_the_base(settings, ftplan_settings):
     # the paper's hand-pruned M0.5 / 4 g is left to the feasibility model in ftplan
     assert a["action_space"]["prune"] and not b["action_space"]["prune"]
     assert b["feasibility"]["prune"] and not a["feasibility"]["prune"]
+    # a mapping value is replaced, not merged: the paper has no length-scale overrides
+    assert b["gp"]["length_scale_prior_overrides"] and a["gp"]["length_scale_prior_overrides"] == {}
 
 
 def test_profile_snapshot_keeps_its_profile(tmp_path, ftplan_settings):
@@ -145,7 +174,7 @@ def test_unknown_profile_is_one_line():
 
 
 def test_overlay_is_validated_like_the_base(tmp_path, monkeypatch):
-    from ftplan import config
+    from ftplan.settings import load as config
 
     prof = tmp_path / "profiles"
     prof.mkdir()
@@ -157,7 +186,7 @@ def test_overlay_is_validated_like_the_base(tmp_path, monkeypatch):
     (prof / "bad.yaml").write_text("gp:\n  restarts: -1\n")
     with pytest.raises(ConfigError, match=r"bad.yaml: gp.restarts: -1 is outside"):
         load_settings(profile="bad")
-    (prof / "nm.yaml").write_text("gp:\n  noise_prior: true\n")  # priors need the MAP optimiser
+    (prof / "nm.yaml").write_text("gp:\n  optimizer: nelder-mead\n")  # the priors need MAP
     with pytest.raises(ConfigError, match=r"nm.yaml: gp.optimizer: nelder-mead fits"):
         load_settings(profile="nm")
 
@@ -171,10 +200,9 @@ def test_overlay_is_validated_like_the_base(tmp_path, monkeypatch):
     ],
 )
 def test_length_scale_prior_overrides_are_checked(tmp_path, monkeypatch, change, needle):
-    from ftplan import config
+    from ftplan.settings import load as config
 
-    overlay = yaml.safe_load((config.PROFILE_DIR / "ftplan.yaml").read_text())
-    overlay["gp"].update(change)
+    overlay = {"gp": change}
     prof = tmp_path / "profiles"
     prof.mkdir()
     (prof / "x.yaml").write_text(yaml.safe_dump(overlay))

@@ -11,7 +11,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ftplan.aero import (
-    AeroFitError,
     AeroModels,
     ElevatorSchedule,
     FlightFeatures,
@@ -20,10 +19,12 @@ from ftplan.aero import (
     TrimModel,
     engine_lag,
 )
-from ftplan.atmosphere import G0_FPS2, density_slugft3, speed_of_sound_fps
-from ftplan.config import CostModelSettings, load_settings
-from ftplan.maneuvers import Maneuver, climb_path, commanded_g, synthesize
-from ftplan.transition import AircraftState, TransitionFuelModel, features
+from ftplan.aero.transition import AircraftState, TransitionFuelModel, features
+from ftplan.core.atmosphere import G0_FPS2, speed_of_sound_fps
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g
+from ftplan.maneuvers.synthesis import climb_path, synthesize
+from ftplan.settings import CostModelSettings, load_settings
 
 FTPLAN = CostModelSettings(
     fuel_flow="power",
@@ -178,78 +179,6 @@ def test_transition_fit_recovers_k_and_falls_back_to_the_prior() -> None:
     np.testing.assert_allclose(prior.k, (0.7, 0.7, 10.0, 0.0), atol=1e-12)
 
 
-def test_pitch_rate_lift_is_fitted_and_dropped_unless_positive() -> None:
-    rng = np.random.default_rng(5)
-    mach = rng.choice([0.5, 0.7, 0.9], 400)
-    alpha = rng.uniform(-0.05, 0.25, 400)
-    qhat = rng.normal(0.0, 0.003, 400)
-    static = 0.06 + 0.04 * mach + (3.7 + 0.5 * mach) * alpha
-    lift = LiftModel(form="mach_linear").fit(static + 30.0 * qhat, alpha, mach, qhat)
-    assert (lift.cl0, lift.c1, lift.a0, lift.a1, lift.cq) == pytest.approx(
-        (0.06, 0.04, 3.7, 0.5, 30.0)
-    )
-    # the inverse at a pitch rate takes the pitch-rate lift out of alpha
-    cl = float(lift.cl(0.1, 0.5)) + 30.0 * 0.002
-    assert float(lift.alpha(cl, 0.5, 0.002)) == pytest.approx(0.1, abs=1e-12)
-    assert LiftModel(form="mach_linear").fit(static, alpha, mach).cq == 0.0
-    # an unphysical (negative) pitch-rate lift is dropped: the static fit, as without qhat
-    neg = LiftModel(form="mach_linear").fit(static - 5.0 * qhat, alpha, mach, qhat)
-    plain = LiftModel(form="mach_linear").fit(static - 5.0 * qhat, alpha, mach)
-    assert neg.cq == 0.0 and neg == plain
-    with pytest.raises(AeroFitError, match="mach_linear form only"):
-        LiftModel().fit(static, alpha, mach, qhat)
-
-
-def test_pitch_rate_lift_synthesis_follows_an_independent_integration(ftplan_settings) -> None:
-    """alpha and q of the climb synthesis with C_L_q against solve_ivp of the same equations
-    (gamma, h and alpha integrated together, V varying with h): C_L = G W / (qbar S) =
-    C_L0 + s alpha + C_L_q (gamma' + alpha') cbar / (2V)."""
-    m = Maneuver(mach=0.5, gdot_up=1.5, gdot_down=-1.5, g_peak=2.0, g_min=-1.0)
-    base = _models()
-    models = dataclasses.replace(base, lift=dataclasses.replace(base.lift, cq=30.0))
-    ac, flight, w = ftplan_settings.aircraft, ftplan_settings.flight, 22000.0
-    c = synthesize(m, models, ftplan_settings, weight_lb=w)
-    static = synthesize(m, base, ftplan_settings, weight_lb=w)
-    b, s = float(models.lift.intercept(0.5)), float(models.lift.slope(0.5))
-
-    def rhs(t: float, y: np.ndarray) -> list[float]:
-        gam, h, alpha = y
-        v = 0.5 * float(speed_of_sound_fps(h))
-        g = float(commanded_g(m, flight, t))
-        qbar = 0.5 * float(density_slugft3(h)) * v * v
-        gamdot = G0_FPS2 * (g - np.cos(gam)) / v
-        k = 30.0 * ac.mean_chord_ft / (2.0 * v)
-        alpha_dot = (g * w / (qbar * ac.wing_area_ft2) - b - s * alpha) / k - gamdot
-        return [gamdot, v * np.sin(gam), alpha_dot]
-
-    a0 = float(static.states[0, 6])  # steady 1 g at the start
-    sol = solve_ivp(
-        rhs, (0, c.time_s[-1]), [0.0, 15000.0, a0], t_eval=c.time_s, rtol=1e-10, atol=1e-12,
-        max_step=0.01, dense_output=True,
-    )  # fmt: skip
-    np.testing.assert_allclose(c.states[:, 6], sol.y[2], atol=2e-4)  # 0.01 deg
-    q_ref = np.array([rhs(t, y)[0] + rhs(t, y)[2] for t, y in zip(sol.t, sol.y.T, strict=True)])
-    np.testing.assert_allclose(c.states[:, 4], q_ref, atol=2e-3)  # rad/s, of up to ~0.3
-    # pulling up (q > 0) the pitch rate carries lift: less alpha than the static inverse
-    pull = c.states[:, 4] > 0.05
-    assert pull.any() and np.all(c.states[pull, 6] < static.states[pull, 6] - 0.002)
-
-
-def test_steady_pull_takes_its_pitch_rate_lift_out_of_alpha(ftplan_settings) -> None:
-    from ftplan.aero.authority import steady_points
-
-    ac, n = ftplan_settings.aircraft, np.array([1.0, 2.0, 3.0])
-    base = _models()
-    with_q = dataclasses.replace(base, lift=dataclasses.replace(base.lift, cq=30.0))
-    p0 = steady_points(base, ac, 0.5, 15000.0, 22000.0, n)
-    p1 = steady_points(with_q, ac, 0.5, 15000.0, 22000.0, n)
-    v = 0.5 * float(speed_of_sound_fps(15000.0))
-    qhat = (n - 1.0) * G0_FPS2 / v * ac.mean_chord_ft / (2.0 * v)  # a steady pull's pitch rate
-    slope = float(base.lift.slope(0.5))
-    np.testing.assert_allclose(p0.alpha_rad - p1.alpha_rad, 30.0 * qhat / slope, rtol=1e-12)
-    assert p1.alpha_rad[0] == p0.alpha_rad[0]  # 1 g: no pitch rate, no change
-
-
 def test_elevator_schedule_recovers_coefficients() -> None:
     rng = np.random.default_rng(7)
     n = 400
@@ -300,7 +229,7 @@ def test_causal_alpha_rate_starts_the_pull_when_the_card_does(ftplan_settings) -
 
 
 def test_paper_profile_synthesis_is_unchanged() -> None:
-    s = load_settings()
+    s = load_settings(profile="paper")
     assert s.cost_model == CostModelSettings()
     m = Maneuver(mach=0.7, gdot_up=0.5, gdot_down=-0.5, g_peak=3.0, g_min=-0.5)
     c = synthesize(m, _models(), s, weight_lb=22000.0)
@@ -319,10 +248,6 @@ def test_ftplan_models_round_trip_through_a_plain_dict() -> None:
     )
     back = AeroModels.from_dict(six.to_dict())
     assert back.transition.slow and back.to_dict() == six.to_dict()
-    assert "cq" not in m.to_dict()["lift"]  # a record without the pitch-rate lift is as before
-    with_q = dataclasses.replace(m, lift=dataclasses.replace(m.lift, cq=30.0))
-    back = AeroModels.from_dict(with_q.to_dict())
-    assert back.lift.cq == 30.0 and back.to_dict() == with_q.to_dict()
 
 
 @pytest.mark.slow
@@ -332,10 +257,10 @@ def test_sortie_with_the_ftplan_cost_model_records_predicted_vs_flown(tmp_path) 
     refits the cost models (aero.yaml changes, transitions counted); the report tabulates it."""
     import yaml
 
-    from ftplan.campaign import SortieJob, fly_sortie
-    from ftplan.fileio import read_mapping
+    from ftplan.campaign.run import SortieJob, fly_sortie
+    from ftplan.core.fileio import read_mapping
     from ftplan.report import build_report
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     base = yaml.safe_load((Path(__file__).parents[1] / "configs" / "ftplan.yaml").read_text())
     base["cost_model"].update(dataclasses.asdict(FTPLAN))
@@ -365,7 +290,7 @@ def test_sortie_with_the_ftplan_cost_model_records_predicted_vs_flown(tmp_path) 
 
 
 def test_trajectory_rms_interpolates_the_prediction_onto_the_flown_samples() -> None:
-    from ftplan.debrief import trajectory_rms
+    from ftplan.sortie.debrief import trajectory_rms
 
     t_pred = np.arange(0, 10.01, 0.2)
     states = np.zeros((t_pred.size, 8))

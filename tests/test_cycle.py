@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from ftplan import cycle as wf
-from ftplan.errors import SortieError
-from ftplan.fileio import read_mapping, read_npz
-from ftplan.sortie import Phase, Sortie
+from ftplan.core.errors import SortieError
+from ftplan.core.fileio import read_mapping, read_npz
+from ftplan.sortie.folder import Phase, Sortie
 from ftplan.sources import make_standin
 
 pytestmark = pytest.mark.slow
@@ -291,8 +291,8 @@ def test_xplane_sortie_has_no_truth_and_still_reports(tmp_path, settings):
 
 def _budgeted(fitted, tmp_path, budget_lb: float, **fuel_budget) -> Sortie:
     """A copy of the fitted sortie turned into a fuel-budgeted one (its config snapshot)."""
-    from ftplan.config import with_fuel_budget
-    from ftplan.fileio import atomic_write_yaml
+    from ftplan.core.fileio import atomic_write_yaml
+    from ftplan.settings import with_fuel_budget
 
     sortie = _copy(fitted, tmp_path)
     s = with_fuel_budget(sortie.settings, budget_lb)

@@ -27,7 +27,7 @@ from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
 from ftplan.cli import app
-from ftplan.sortie import Sortie
+from ftplan.sortie.folder import Sortie
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "sorties" / "example"
 REL = 1e-6
@@ -104,7 +104,7 @@ def test_mean_and_variance_of_every_partial_match_finite_differences(synthetic):
 
 def test_example_sortie_trim_line_derivatives_match_finite_differences():
     """The real use: the example sortie's belief at its own 1 g trim states."""
-    from ftplan.stability import DIMS, trim_line
+    from ftplan.evaluation.stability import DIMS, trim_line
 
     sortie = Sortie.load(EXAMPLE)
     state = sortie.model.load()
@@ -141,7 +141,7 @@ def test_dimension_names_and_bad_input(synthetic):
 def test_trim_line_and_derived_quantities(settings):
     """Trim states fly 1 g on the fitted lift model; Cm_qhat is the slope along qhat = Q c/2V;
     static margin = -Cm_alpha / CL_alpha."""
-    from ftplan.stability import derivative_table, trim_line
+    from ftplan.evaluation.stability import derivative_table, trim_line
 
     sortie = Sortie.load(EXAMPLE)
     state = sortie.model.load()
@@ -204,7 +204,7 @@ def test_without_truth_the_table_has_none(tmp_path):
     """An X-Plane sortie (no true Cm stored at fit-baseline) gets estimates only."""
     from rich.console import Console
 
-    from ftplan.stability import render_table, sortie_derivatives
+    from ftplan.evaluation.stability import render_table, sortie_derivatives
 
     shutil.copytree(EXAMPLE, tmp_path / "x")
     grid = tmp_path / "x" / "model" / "grid.npz"

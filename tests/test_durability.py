@@ -8,10 +8,10 @@ import os
 import numpy as np
 import pytest
 
-from ftplan import durability
 from ftplan.belief.gp import GPBelief
-from ftplan.eventlog import append_event
-from ftplan.fileio import atomic_write_text, read_mapping
+from ftplan.core import durability
+from ftplan.core.fileio import atomic_write_text, read_mapping
+from ftplan.sortie.eventlog import append_event
 from ftplan.telemetry.recorder import Recorder, read_telemetry
 
 
@@ -68,7 +68,7 @@ def test_leaving_by_an_exception_still_syncs(syncs) -> None:
 
 
 def test_campaign_job_flies_its_sortie_with_syncs_deferred(monkeypatch, syncs) -> None:
-    from ftplan import campaign
+    from ftplan.campaign import run as campaign
 
     seen = []
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from ftplan.envelope import envelope_text, envelopes_for, sortie_envelope
-from ftplan.sortie import Sortie
+from ftplan.evaluation.envelope import envelope_text, envelopes_for, sortie_envelope
+from ftplan.sortie.folder import Sortie
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "sorties" / "example"
 

@@ -13,7 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ftplan.cli import app
-from ftplan.sortie import Sortie
+from ftplan.sortie.folder import Sortie
 from ftplan.telemetry.recorder import read_telemetry
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "sorties" / "example"

@@ -14,12 +14,13 @@ import pytest
 
 from ftplan.aero import AeroModels
 from ftplan.aero.authority import stick_needed
-from ftplan.config import load_settings
-from ftplan.maneuvers import Maneuver, synthesize
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.synthesis import synthesize
 from ftplan.planners import PlanningState, Rationale, make_planner
 from ftplan.planners.base import SearchProblem, SearchSettings
 from ftplan.planners.feasibility import assess
 from ftplan.presentation import why_line
+from ftplan.settings import load_settings
 from ftplan.telemetry.recorder import read_telemetry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -134,7 +135,7 @@ def _problem(ftplan_settings, pruned):
 
 
 def _cands(problem):
-    from ftplan.maneuvers import Candidate
+    from ftplan.maneuvers.synthesis import Candidate
 
     return [
         Candidate(
@@ -239,7 +240,7 @@ def test_nothing_pruned_is_the_papers_search(ftplan_settings):
 def fitted_ftplan(tmp_path_factory, ftplan_settings):
     """An ftplan-profile sortie with its baseline flown on the stand-in and fitted."""
     from ftplan import cycle
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
     from ftplan.sources import make_standin
 
     s = dataclasses.replace(
@@ -288,7 +289,7 @@ def test_plan_prunes_and_records_why(fitted_ftplan, tmp_path, policy):
         assert rationale["best"] in pruned and "full aft stick" in rationale["warning"]
         assert "WARNING predicted infeasible" in card["rationale"]
         from ftplan import cycle
-        from ftplan.sortie import Sortie
+        from ftplan.sortie.folder import Sortie
         from ftplan.sources import make_standin
 
         sortie = Sortie.load(dest)

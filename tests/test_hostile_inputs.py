@@ -17,9 +17,9 @@ import yaml
 from test_ingest_checks import _run, checksums, one_line_error, porpoise_rows, record
 
 from ftplan import cycle as wf
-from ftplan.errors import SortieError
-from ftplan.lock import LOCK_FILE, sortie_lock
-from ftplan.sortie import Sortie
+from ftplan.core.errors import SortieError
+from ftplan.sortie.folder import Sortie
+from ftplan.sortie.lock import LOCK_FILE, sortie_lock
 
 pytestmark = pytest.mark.timeout(120)
 

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from ftplan.aero.inertia import inertia_at
+from ftplan.aero.moment import cm_from_telemetry
 from ftplan.cli import app
-from ftplan.config import load_settings
 from ftplan.importer import load_import_map, read_events
-from ftplan.inertia import inertia_at
-from ftplan.moment import cm_from_telemetry
-from ftplan.sortie import Phase, Sortie
+from ftplan.settings import load_settings
+from ftplan.sortie.folder import Phase, Sortie
 from ftplan.telemetry.recorder import read_telemetry
 
 HERE = Path(__file__).resolve().parent
@@ -228,16 +228,18 @@ def test_validate_and_plan_on_an_import(t38_fitted: Path, tmp_path: Path) -> Non
 
 
 def test_import_profile_lies_under_the_maps_settings(extract: Path, tmp_path: Path) -> None:
-    """--profile ftplan brings the calibrated belief; the map's aircraft-specific settings win
-    where both set a key, and without --profile the import is the base file plus the map."""
-    plain, calibrated = tmp_path / "plain", tmp_path / "cal"
-    for out, extra in ((plain, []), (calibrated, ["--profile", "ftplan"])):
+    """Without --profile the import is the base file (the shipped ftplan method) plus the map;
+    --profile paper restores the paper's belief; the map's aircraft-specific settings win
+    where both set a key."""
+    plain, paper = tmp_path / "plain", tmp_path / "paper"
+    for out, extra in ((plain, []), (paper, ["--profile", "paper"])):
         res = runner.invoke(app, ["import", str(extract), str(out), "--map", str(MAP), *extra])
         assert res.exit_code == 0, res.output
-    base, cal = Sortie.load(plain).settings, Sortie.load(calibrated).settings
+    cal, base = Sortie.load(plain).settings, Sortie.load(paper).settings
     assert (base.profile, cal.profile) == ("paper", "ftplan")
     assert (base.gp.scaling, cal.gp.scaling) == ("data", "envelope")
     assert cal.gp.optimizer == "map-lbfgsb" and base.gp.optimizer == "nelder-mead"
+    assert base.gp.length_scale_prior_overrides == {}  # the paper overlay's {} replaces
     for s in (base, cal):  # the map's own values, over the profile's
         assert s.gp.max_fit_points == 500 and s.gp.noise_variance_floor == 1e-10
         assert s.aircraft.name == "T-38A" and s.aircraft.envelope is not None

@@ -15,9 +15,11 @@ from typer.testing import CliRunner
 
 from ftplan import cycle as wf
 from ftplan.cli import app
-from ftplan.limits import AircraftLimits, check_card, check_maneuver
-from ftplan.maneuvers import Maneuver, commanded_g, duration_s
-from ftplan.sortie import Sortie
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g, duration_s
+from ftplan.settings.limits import check_card, check_maneuver
+from ftplan.settings.types import AircraftLimits
+from ftplan.sortie.folder import Sortie
 from ftplan.telemetry.channels import CHANNEL_NAMES, empty_frame
 
 runner = CliRunner()
@@ -247,7 +249,7 @@ def test_update_refuses_a_card_edited_after_recording(sortie, card_rows):
 def test_a_card_outside_the_limits_is_never_written(sortie, settings):
     from dataclasses import replace
 
-    from ftplan.errors import SortieError
+    from ftplan.core.errors import SortieError
 
     card = wf.next_card(sortie)
     bad = replace(card, maneuver=Maneuver(0.7, 0.5, -0.5, 12.0, -1.0))

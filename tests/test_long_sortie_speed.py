@@ -14,11 +14,11 @@ import scipy.linalg as sla
 
 from ftplan.belief.gp import GPBelief
 from ftplan.belief.kernel import Matern52ARD
-from ftplan.boundedio import read_yaml
-from ftplan.campaign import budget_tag, jobs_for, parse_fuel_budgets
+from ftplan.campaign.run import budget_tag, jobs_for, parse_fuel_budgets
+from ftplan.core.boundedio import read_yaml
+from ftplan.core.errors import ConfigError
 from ftplan.cycle.update import _refit_due
-from ftplan.errors import ConfigError
-from ftplan.store import load_belief, save_belief_file
+from ftplan.sortie.store import load_belief, save_belief_file
 
 LS = np.array([0.3, 0.5, 0.4, 2.0, 0.25, 2.0, 0.2, 0.6])
 
@@ -168,9 +168,9 @@ def test_campaign_refuses_both_budget_options_in_one_line(tmp_path) -> None:
 def test_cleaned_telemetry_cache_is_what_parsing_the_file_gives(tmp_path) -> None:
     import shutil
 
-    from ftplan import acceptance
-    from ftplan.cycle.data import clean_telemetry
-    from ftplan.sortie import Sortie
+    from ftplan.sortie import acceptance
+    from ftplan.sortie.data import clean_telemetry
+    from ftplan.sortie.folder import Sortie
     from ftplan.telemetry.recorder import read_telemetry
 
     shutil.copytree(Path(__file__).parents[1] / "sorties" / "example", tmp_path / "s")

@@ -8,10 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ftplan.acquisition import evaluation_grid, grid_weights
 from ftplan.belief.gp import GPBelief
-from ftplan.maneuvers import synthesize
+from ftplan.maneuvers.synthesis import synthesize
 from ftplan.planners import PlanningState, SearchProblem, SearchSettings, make_planner
+from ftplan.planners.acquisition import evaluation_grid, grid_weights
 from ftplan.planners.base import NoFeasibleActionError
 
 
@@ -198,6 +198,6 @@ class _Fake:
 
     @property
     def maneuver(self):
-        from ftplan.maneuvers import Maneuver
+        from ftplan.maneuvers.card import Maneuver
 
         return Maneuver(0.5 + 0.05 * self.i, 0.5, -0.5, 2.0, -0.5)

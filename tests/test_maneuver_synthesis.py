@@ -6,13 +6,9 @@ import numpy as np
 import pytest
 
 from ftplan.belief import STATE_NAMES
-from ftplan.maneuvers import (
-    Maneuver,
-    action_space,
-    load_factor_profile,
-    synthesize,
-    transition_fuel_lb,
-)
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import action_space, load_factor_profile
+from ftplan.maneuvers.synthesis import synthesize, transition_fuel_lb
 
 # Table I of the paper: M, gdot_up, gdot_down, g_peak, g_min.
 TABLE_I = [

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftplan.config import Settings
-from ftplan.errors import FtplanError
-from ftplan.maneuvers import Maneuver
-from ftplan.moment import MomentError, cm_from_telemetry
+from ftplan.aero.moment import MomentError, cm_from_telemetry
+from ftplan.core.errors import FtplanError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.settings import Settings
 
 
 def _columns(n: int = 60, rate_hz: float = 5.0) -> dict[str, np.ndarray]:

@@ -9,12 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from ftplan.acquisition import evaluation_grid, grid_weights
 from ftplan.belief.gp import GPBelief
-from ftplan.errors import FtplanError
-from ftplan.maneuvers import Maneuver, synthesize, transition_fuel_lb
+from ftplan.core.errors import FtplanError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.synthesis import synthesize, transition_fuel_lb
 from ftplan.planners import POLICIES, PlanningState, Rationale, SearchProblem, make_planner
 from ftplan.planners import SearchSettings as Search
+from ftplan.planners.acquisition import evaluation_grid, grid_weights
 from ftplan.planners.fixed import CardExhaustedError
 from ftplan.planners.mcts import PROGRESS_EVERY
 from ftplan.presentation import why_line

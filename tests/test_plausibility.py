@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ftplan import cycle as wf
-from ftplan.sortie import Sortie, read_mapping
+from ftplan.sortie.folder import Sortie, read_mapping
 from ftplan.telemetry.channels import empty_frame
 from ftplan.telemetry.listener import Listener, open_to_all_warning
 from ftplan.telemetry.plausibility import FUEL_REANCHOR_FRAMES, PlausibilityGate

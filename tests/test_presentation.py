@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 from ftplan.cli import app as cli_app
 from ftplan.presentation import MISSING, Row, flight_rows, number, one_line, with_unit
-from ftplan.sortie import Sortie
+from ftplan.sortie.folder import Sortie
 from ftplan.tui.app import CockpitApp
 from ftplan.tui.card import CardPanel, card_renderable
 
@@ -149,7 +149,7 @@ def test_debrief_rows_of_a_maneuver_without_tracking(settings):
     """A recording whose Nz never tracked (all NaN): tracking rows show the marker, not 'nan'."""
     import numpy as np
 
-    from ftplan.debrief import flight_quality
+    from ftplan.sortie.debrief import flight_quality
 
     m = settings.baseline[0]
     t = np.arange(0.0, 10.0, 0.2)

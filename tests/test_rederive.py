@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from ftplan.campaign import SINGLE_THREAD_ENV
+from ftplan.campaign.run import SINGLE_THREAD_ENV
 
 HERE = Path(__file__).resolve().parent
 EXAMPLE = HERE.parent / "sorties" / "example"
@@ -35,9 +35,17 @@ def test_example_sortie_rederives_byte_identical():
     assert run.returncode == 0, run.stderr[-2000:]
     out = json.loads(run.stdout)
     same, diffs = out["same"], out["diffs"]
-    assert "model/gp.npz" in same and "plans/04/candidates.npz" in same
-    assert "maneuvers/10_planned/debrief.yaml" in same and "plans/10/rationale.json" not in same
-    bad = [d["line"] for d in diffs if not d["only_timing"] and d["path"] != "events.jsonl"]
+    assert "plans/04/candidates.npz" in same and "plans/10/rationale.json" not in same
+    # Byte-identical on the machine that derived it; elsewhere another OpenBLAS build sums in
+    # another order (round 6: ~1e-13 in U and dU on a new machine, the old code alike), so a
+    # derived file may differ in its numbers by no more than that, never in keys or text.
+    bad = [
+        d["line"]
+        for d in diffs
+        if not d["only_timing"]
+        and d["path"] != "events.jsonl"
+        and (d["added"] or d["removed"] or d["missing"] or d["extra"] or not d["rel"] < 1e-10)
+    ]
     how = "regenerate with `python tests/rederive.py --write` where a format changed"
     assert not bad, f"re-derived example differs ({how}):\n" + "\n".join(bad)
     # events.jsonl is the flight's history: the same cycle events, numbers to 1e-12 relative

@@ -14,11 +14,11 @@ import pytest
 from typer.testing import CliRunner
 
 from ftplan.cli import app
-from ftplan.config import load_settings
 from ftplan.cycle import begin_recording
 from ftplan.importer import load_import_map, read_events
 from ftplan.importer.replay import replay
-from ftplan.sortie import Sortie
+from ftplan.settings import load_settings
+from ftplan.sortie.folder import Sortie
 from ftplan.telemetry.listener import Listener
 from ftplan.telemetry.recorder import read_telemetry
 from ftplan.telemetry.xplane import decode_frame

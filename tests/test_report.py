@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from ftplan.acquisition import weighted_uncertainty
-from ftplan.metrics import (
+from ftplan.evaluation.metrics import (
     SortieMetrics,
     delta_u,
     mean_sd,
@@ -20,6 +19,7 @@ from ftplan.metrics import (
     welch_from_stats,
     welch_greater,
 )
+from ftplan.planners.acquisition import weighted_uncertainty
 
 
 def test_delta_u_by_hand():
@@ -241,7 +241,7 @@ def test_folder_of_sorties_skips_unfitted_ones(tmp_path, settings):
     from pathlib import Path
 
     from ftplan.report import build_report
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     shutil.copytree(Path(__file__).resolve().parent.parent / "sorties" / "example", tmp_path / "a")
     Sortie.create(tmp_path / "b", "greedy", settings)
@@ -252,8 +252,8 @@ def test_folder_of_sorties_skips_unfitted_ones(tmp_path, settings):
 
 
 def test_tracking_error_recovers_pilot_delay_and_offset(settings):
-    from ftplan.debrief import count_gaps, tracking_error
-    from ftplan.maneuvers import commanded_g
+    from ftplan.maneuvers.profile import commanded_g
+    from ftplan.sortie.debrief import count_gaps, tracking_error
 
     m = settings.baseline[1]
     t = np.arange(0.0, 20.0, 0.2) + 100.0  # the recording's clock starts anywhere
@@ -265,8 +265,8 @@ def test_tracking_error_recovers_pilot_delay_and_offset(settings):
 
 
 def test_tracking_error_finds_a_late_pull_in_a_long_recording(settings):
-    from ftplan.debrief import tracking_error
-    from ftplan.maneuvers import commanded_g
+    from ftplan.maneuvers.profile import commanded_g
+    from ftplan.sortie.debrief import tracking_error
 
     m = settings.baseline[0]
     t = np.arange(0.0, 40.0, 0.2)  # recording started 12 s before the pilot's card began

@@ -12,7 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ftplan.cli import app
-from ftplan.shortperiod import HISTORY, Condition, altitude_for, short_period
+from ftplan.evaluation.shortperiod import HISTORY, Condition, altitude_for, short_period
 
 
 def test_altitude_for_a_standard_day_table_value() -> None:

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftplan.config import Settings
-from ftplan.errors import ConfigError
-from ftplan.maneuvers import Maneuver, duration_s
+from ftplan.core.errors import ConfigError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import duration_s
+from ftplan.settings import Settings
 from ftplan.sim import SimError, StandIn, XPlaneSender, load_sim_config, serve, trimtable, true_cm
 from ftplan.sim.f16 import F16, PINNED_CG_IN, PitchSchedule, live_pullup_trim
 from ftplan.sim.pilot import Execution, draw_execution

@@ -8,9 +8,9 @@ import os
 import numpy as np
 import pytest
 
-from ftplan.errors import SortieError
-from ftplan.fileio import atomic_write_bytes, atomic_write_npz, move_aside, read_npz
-from ftplan.sortie import Card, Phase, Sortie
+from ftplan.core.errors import SortieError
+from ftplan.core.fileio import atomic_write_bytes, atomic_write_npz, move_aside, read_npz
+from ftplan.sortie.folder import Card, Phase, Sortie
 
 
 def _card(sortie: Sortie, index: int) -> Card:

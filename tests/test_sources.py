@@ -9,9 +9,9 @@ import time
 
 import pytest
 
-from ftplan.fileio import read_mapping
+from ftplan.core.fileio import read_mapping
 from ftplan.sim.sender import XPlaneSender
-from ftplan.sortie import Phase, Sortie
+from ftplan.sortie.folder import Phase, Sortie
 from ftplan.sources import StandInSource, TelemetrySource, XPlaneSource, make_standin
 from ftplan.telemetry.recorder import read_telemetry
 
@@ -114,7 +114,7 @@ class _ScriptedStandIn:
 
 @pytest.mark.parametrize("feasible", [True, False])
 def test_standin_driver_says_infeasible_before_the_transition(feasible: bool):
-    from ftplan.sources.standin import StandInDriver
+    from ftplan.sim.driver import StandInDriver
 
     aircraft, legs = _ScriptedStandIn(feasible), []
     driver = StandInDriver(aircraft, print, lambda kind, payload: legs.append((kind, payload)))  # type: ignore[arg-type]

@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from ftplan.maneuvers import Maneuver, commanded_g, duration_s, load_factor_profile
-from ftplan.sortie import Phase, Sortie
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g, duration_s, load_factor_profile
+from ftplan.sortie.folder import Phase, Sortie
 from ftplan.telemetry.channels import CHANNEL_NAMES
 from ftplan.telemetry.xplane import encode_frame
 from ftplan.tui.app import CockpitApp
@@ -538,7 +539,7 @@ def test_opening_mid_cycle_finishes_the_update_and_force_refiles(tmp_path, setti
 def test_a_failing_step_is_one_line_and_loses_nothing(tmp_path, settings, monkeypatch):
     d = _sample_copy(tmp_path, "recorded")
     from ftplan import cycle
-    from ftplan.errors import SortieError
+    from ftplan.core.errors import SortieError
 
     def broken_update(sortie, accept_partial=False):
         raise SortieError(f"{sortie.path}: telemetry.csv: line 7 is not numeric")
@@ -668,7 +669,7 @@ def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):
     slot = sortie.slot_for(1)
     assert sortie.phase is Phase.UPDATE
     assert len(slot.telemetry_path.read_text().splitlines()) == 1 + 12
-    from ftplan.fileio import read_mapping
+    from ftplan.core.fileio import read_mapping
 
     assert read_mapping(slot.recording_path)["reason"] == "interrupted"
 
@@ -748,7 +749,7 @@ def test_discard_asks_then_moves_the_recording_aside(tmp_path, settings):
 
 def test_cockpit_warns_when_listening_to_anyone(tmp_path, settings) -> None:
     """Issue 10: listening on all interfaces with no allow-list is said in the cockpit."""
-    from ftplan.sortie import Sortie as _Sortie
+    from ftplan.sortie.folder import Sortie as _Sortie
 
     d = tmp_path / "s"
     _Sortie.create(d, "fixed", settings, source="xplane")

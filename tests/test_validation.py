@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ftplan.validation import LinearModel, scores
+from ftplan.evaluation.validation import LinearModel, scores
 
 
 def test_scores_by_hand() -> None:

@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-from ftplan.errors import ConfigError
+from ftplan.core.errors import ConfigError
 from ftplan.telemetry.channels import CHANNEL_NAMES, TRUTH_CHANNELS
 from ftplan.telemetry.xplane import (
     PacketError,

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ftplan import boundedio
-from ftplan.boundedio import _NoAliasLoader, _parse_yaml
-from ftplan.errors import ConfigError
+from ftplan.core import boundedio
+from ftplan.core.boundedio import _NoAliasLoader, _parse_yaml
+from ftplan.core.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 needs_libyaml = pytest.mark.skipif(boundedio._CLoader is None, reason="PyYAML without libyaml")

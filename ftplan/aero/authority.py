@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.atmosphere import G0_FPS2, dynamic_pressure_psf, speed_of_sound_fps
+from ftplan.core.atmosphere import G0_FPS2, dynamic_pressure_psf, speed_of_sound_fps
 
 if TYPE_CHECKING:
     from ftplan.aero.models import AeroModels
-    from ftplan.config import Aircraft, PitchAuthority
+    from ftplan.settings import Aircraft, PitchAuthority
 
 REACH_STEP_G = 0.01  # resolution of the load factor full stick is predicted to hold
 
@@ -82,8 +82,7 @@ def steady_points(
     qbar = float(dynamic_pressure_psf(mach, alt_ft))
     q = (n - 1.0) * G0_FPS2 / v
     qhat = q * aircraft.mean_chord_ft / (2.0 * v)
-    # a steady pull pitches at q: with a pitch-rate lift fitted, part of the lift is C_L_q qhat
-    alpha = models.lift.alpha(n * weight_lb / (qbar * aircraft.wing_area_ft2), mach, qhat)
+    alpha = models.lift.alpha(n * weight_lb / (qbar * aircraft.wing_area_ft2), mach)
     machs = np.full(n.shape, float(mach))
     if models.elevator is not None:
         de = models.elevator.de_rad(alpha, machs, qhat, np.zeros_like(n))

@@ -1,6 +1,6 @@
 """The aero fits' one error: baseline telemetry that cannot determine a model."""
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 
 
 class AeroFitError(FtplanError):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ftplan.aero.errors import AeroFitError
-from ftplan.atmosphere import G0_FPS2
+from ftplan.core.atmosphere import G0_FPS2
 
 MIN_ALTITUDE_SPAN_FT = 2000.0  # below this altitude spread the fuel fit holds b3 = 0
 

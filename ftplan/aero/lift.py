@@ -10,8 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ftplan.aero.errors import AeroFitError
-from ftplan.atmosphere import dynamic_pressure_psf
-from ftplan.errors import NumericalError
+from ftplan.core.atmosphere import dynamic_pressure_psf
+from ftplan.core.errors import NumericalError
 
 
 def cl_from_load_factor(
@@ -55,12 +55,6 @@ class LiftModel:
     form: str = "paper"
     c1: float = 0.0
     a1: float = 0.0
-    # ftplan (cost_model.lift_pitch_rate): lift per unit qhat = q cbar / (2 V), C_L_q. Pulling
-    # at 1.5 g/s the stand-in pitches at up to 0.2 rad/s; at M0.5 the static inverse put that
-    # lift (C_L_q ~ 30, ~0.9 deg) into alpha: flown alpha vs the static inverse of the flown
-    # Nz, 0.53 deg RMS on the M0.5 2/-0.5 g cards, 0.14 with C_L_q. Steady flight (q = 0) is
-    # unchanged in form, but the static terms are fitted without the pitch-rate lift in them.
-    cq: float = 0.0
 
     def _beta_floor(self) -> float:
         m_edge = self.mach_transition - self.transition_width
@@ -94,11 +88,8 @@ class LiftModel:
     def cl(self, alpha_rad: np.ndarray | float, mach: np.ndarray | float) -> np.ndarray:
         return self.intercept(mach) + np.asarray(alpha_rad, float) * self.slope(mach)
 
-    def alpha(
-        self, cl: np.ndarray | float, mach: np.ndarray | float, qhat: np.ndarray | float = 0.0
-    ) -> np.ndarray:
-        """alpha (rad) at which the fitted blended model gives C_L: (C_L - C_L0) / slope(M)
-        (with a pitch-rate lift, (C_L - C_L_q qhat - C_L0) / slope(M) at the given qhat).
+    def alpha(self, cl: np.ndarray | float, mach: np.ndarray | float) -> np.ndarray:
+        """alpha (rad) at which the fitted blended model gives C_L: (C_L - C_L0) / slope(M).
 
         The paper prints alpha = (C_L - C_L0) / (a0 sqrt(1 - M^2)), which does not invert its own
         model (facts.md section 1): the subsonic inverse is (C_L - C_L0) sqrt(1 - M^2) / a0. Since
@@ -112,18 +103,10 @@ class LiftModel:
                 f"lift model has a non-positive lift slope at M {float(bad[0]):.2f}: "
                 "refit from baseline data that spans that Mach"
             )
-        lift_q = self.cq * np.asarray(qhat, float) if self.cq else 0.0
-        return (np.asarray(cl, float) - lift_q - self.intercept(mach)) / s
+        return (np.asarray(cl, float) - self.intercept(mach)) / s
 
-    def fit(
-        self,
-        cl: np.ndarray,
-        alpha_rad: np.ndarray,
-        mach: np.ndarray,
-        qhat: np.ndarray | None = None,
-    ) -> LiftModel:
+    def fit(self, cl: np.ndarray, alpha_rad: np.ndarray, mach: np.ndarray) -> LiftModel:
         """Least squares on [1, alpha s_sub(M), alpha s_sup(M)] (App. A-1); returns self.
-        With qhat (mach_linear only) also the pitch-rate lift C_L_q (dropped unless > 0).
 
         With subsonic-only data (the baseline flies M 0.5-0.9) the supersonic column is small
         (w(0.9) = 0.08) and b0 would only soak up the misfit of Prandtl-Glauert at M 0.9, which
@@ -131,25 +114,17 @@ class LiftModel:
         M >= M_t; otherwise b0 = a0 (a neutral continuation through the transition band).
         """
         cl, a, m = (np.asarray(v, float).ravel() for v in (cl, alpha_rad, mach))
-        qh = np.zeros_like(a) if qhat is None else np.asarray(qhat, float).ravel()
-        ok = np.isfinite(cl) & np.isfinite(a) & np.isfinite(m) & np.isfinite(qh)
-        cl, a, m, qh = cl[ok], a[ok], m[ok], qh[ok]
+        ok = np.isfinite(cl) & np.isfinite(a) & np.isfinite(m)
+        cl, a, m = cl[ok], a[ok], m[ok]
         if cl.size < 3 or np.ptp(a) <= 0.0:
             raise AeroFitError("lift fit needs at least 3 samples with varying angle of attack")
-        if qhat is not None and self.form != "mach_linear":
-            raise AeroFitError("the pitch-rate lift is fitted with the mach_linear form only")
         if self.form == "mach_linear":
             # One flight Mach only: the Mach terms are undetermined, minimum-norm lstsq on
             # centred Mach keeps them at zero.
             dm = m - m.mean()
-            cols = [np.ones_like(a), dm, a, a * dm] + ([qh] if qhat is not None else [])
+            cols = [np.ones_like(a), dm, a, a * dm]
             coef, *_ = np.linalg.lstsq(np.column_stack(cols), cl, rcond=1e-10)
             c0, c1, a0, a1 = (float(c) for c in coef[:4])
-            self.cq = float(coef[4]) if qhat is not None else 0.0
-            if qhat is not None and not self.cq > 0.0:
-                # no pitch-rate lift in the data (e.g. steady points only): the static fit;
-                # the synthesis needs C_L_q > 0 (alpha's lag behind the static inverse)
-                return self.fit(cl, a, m)
             self.c1, self.a1 = c1, a1
             self.cl0, self.a0 = c0 - c1 * float(m.mean()), a0 - a1 * float(m.mean())
             self.b0 = self.a0

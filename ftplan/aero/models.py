@@ -14,13 +14,13 @@ import numpy as np
 from ftplan.aero.errors import AeroFitError
 from ftplan.aero.fuelflow import FlightFeatures, FuelModel
 from ftplan.aero.lift import LiftModel, cl_from_load_factor, level_cl
+from ftplan.aero.transition import AircraftState, TransitionFuelModel
+from ftplan.aero.transition import features as transition_features
 from ftplan.aero.trim import ELEVATOR_TERMS, ElevatorSchedule, TrimModel, elevator_inputs
-from ftplan.errors import FtplanError
-from ftplan.transition import AircraftState, TransitionFuelModel
-from ftplan.transition import features as transition_features
+from ftplan.core.errors import FtplanError
 
 if TYPE_CHECKING:
-    from ftplan.config import Settings
+    from ftplan.settings import Settings
 
 STEADY_NZ_TOLERANCE_G = 0.15  # a sample counts as steady flight if |n_z - 1| is below this
 
@@ -62,7 +62,7 @@ class AeroModels:
         cm = settings.cost_model
         need = ("time_s", "mach", "qbar_psf", "alpha_rad", "de_rad", "nz_g", "alt_ft")
         need += ("fuel_flow_pps", "fuel_lb")
-        if cm.fuel_flow == "power" or cm.synthesis == "climb" or cm.lift_pitch_rate:
+        if cm.fuel_flow == "power" or cm.synthesis == "climb":
             need += ("vtrue_fps", "q_rads", "p_rads", "r_rads")
         cols: dict[str, list[np.ndarray]] = {k: [] for k in need}
         steady: list[np.ndarray] = []
@@ -85,14 +85,11 @@ class AeroModels:
         weight = ac.zero_fuel_weight_lb + c["fuel_lb"]
         cl = cl_from_load_factor(c["nz_g"], weight, c["qbar_psf"], ac.wing_area_ft2)
         ok = c["qbar_psf"] > 1.0
-        qhat = None
-        if cm.lift_pitch_rate:  # qhat = q cbar / (2 V), the pitch-rate lift's regressor
-            qhat = (c["q_rads"] * ac.mean_chord_ft / (2.0 * c["vtrue_fps"]))[ok]
         lift = LiftModel(
             mach_transition=settings.lift_model.mach_transition,
             transition_width=settings.lift_model.transition_width,
             form=cm.lift,
-        ).fit(cl[ok], c["alpha_rad"][ok], c["mach"][ok], qhat)
+        ).fit(cl[ok], c["alpha_rad"][ok], c["mach"][ok])
         if cm.fuel_flow == "power":
             feats = [
                 FlightFeatures.from_columns(fr, ac.zero_fuel_weight_lb, ac.wing_area_ft2)
@@ -145,8 +142,6 @@ class AeroModels:
         }
         if self.lift.form != "paper":
             lift.update(form=self.lift.form, c1=self.lift.c1, a1=self.lift.a1)
-        if self.lift.cq:
-            lift["cq"] = self.lift.cq
         fuel: dict[str, Any] = {"beta": list(self.fuel.beta)}
         if self.fuel.lag_s:
             fuel["lag_s"] = self.fuel.lag_s

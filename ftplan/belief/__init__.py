@@ -4,14 +4,6 @@ mean.MorelliMean (physics-informed prior mean), kernel.Matern52ARD, scaling.Inpu
 (min-max to [0, 1], bounds fixed at fit time), gp.GPBelief (exact posterior, fit, update).
 """
 
-STATE_NAMES: tuple[str, ...] = (
-    "mach",
-    "rho_slugft3",
-    "qbar_psf",
-    "p_rads",
-    "q_rads",
-    "r_rads",
-    "alpha_rad",
-    "de_rad",
-)
-"""Column order of every GP input ("state") array, eq. (state vector) of the paper."""
+from ftplan.core.state import STATE_NAMES
+
+__all__ = ["STATE_NAMES"]

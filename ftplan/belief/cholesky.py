@@ -8,7 +8,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import blas
 
-from ftplan.errors import NumericalError
+from ftplan.core.errors import NumericalError
 
 
 def cholesky_with_jitter(

@@ -24,7 +24,7 @@ import scipy.linalg as sla
 
 from ftplan.belief import STATE_NAMES
 from ftplan.belief.mean import MorelliMean
-from ftplan.errors import NumericalError
+from ftplan.core.errors import NumericalError
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief

@@ -15,7 +15,7 @@ GPBelief.fit (belief/gp.py) builds the posterior from what `fit_hyperparameters`
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from scipy.optimize import minimize
@@ -31,12 +31,19 @@ from ftplan.belief.hyper import (
     length_scale_prior_mean,
 )
 from ftplan.belief.kernel import Matern52ARD
-from ftplan.errors import NumericalError
-from ftplan.threads import one_blas_thread
+from ftplan.core.errors import NumericalError
+from ftplan.core.threads import one_blas_thread
 
 if TYPE_CHECKING:
-    from ftplan.belief.gp import GPBelief
-    from ftplan.config import GPSettings
+    from ftplan.settings import GPSettings
+
+
+class Fitted(Protocol):
+    """What a warm start reads of a fitted belief (GPBelief is one)."""
+
+    kernel: Matern52ARD
+    noise_variance: float
+
 
 _SIGNAL_VARIANCE_BOUNDS = (1e-8, 1e4)
 _NOISE_VARIANCE_MAX = 1.0
@@ -50,7 +57,7 @@ def fit_subset(n: int, max_points: int) -> np.ndarray:
 
 
 def fit_hyperparameters(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: Fitted | None
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """(length scales, signal variance, noise variance, fit report) by gp.optimizer."""
     if gp.optimizer == "nelder-mead":
@@ -59,7 +66,7 @@ def fit_hyperparameters(
 
 
 def _fit_nelder_mead(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: Fitted | None
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """The paper's fit: Nelder-Mead on log length scales (and log signal variance, see the
     module doc), sigma_n^2 held. Warm-started from `start` when given."""
@@ -114,7 +121,7 @@ def _fit_nelder_mead(
 
 
 def _fit_map(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: Fitted | None
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """MAP by L-BFGS-B with analytic gradients (belief/hyper.py). A cold fit starts at the
     length-scale prior's mode (or gp.initial_length_scale), s2 = var(resid) and sigma_n^2 =

@@ -23,11 +23,11 @@ from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
-from ftplan.durability import sync_file
-from ftplan.errors import FtplanError, NumericalError
+from ftplan.core.durability import sync_file
+from ftplan.core.errors import FtplanError, NumericalError
 
 if TYPE_CHECKING:
-    from ftplan.config import Settings
+    from ftplan.settings import Settings
 
 NPZ_FORMAT = 1
 
@@ -308,11 +308,8 @@ def morelli_mean_from_settings(settings: Settings) -> MorelliMean:
 
 
 def mean_from_settings(settings: Settings, x: np.ndarray, y: np.ndarray) -> MorelliMean:
-    """gp.mean: the A-7 coefficients as given (prior), or refitted to (X, y) toward them (ridge)."""
-    prior = morelli_mean_from_settings(settings)
-    if settings.gp.mean == "ridge":
-        return prior.ridge_fit(x, y, settings.gp.mean_ridge)
-    return prior
+    """The prior mean: the Morelli model with the configured coefficients, as given."""
+    return morelli_mean_from_settings(settings)
 
 
 def scaling_from_settings(settings: Settings, x: np.ndarray) -> InputScaling:

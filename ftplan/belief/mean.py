@@ -47,18 +47,3 @@ class MorelliMean:
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
         return self.features(states) @ np.asarray(self.theta, float)
-
-    def ridge_fit(self, states: np.ndarray, cm: np.ndarray, weight: float) -> MorelliMean:
-        """Coefficients refitted to (states, Cm) by least squares pulled toward these ones:
-
-            min ||cm - F t||^2 + weight n sum_k s_k^2 (t_k - t0_k)^2,  s_k = RMS of column k,
-
-        so `weight` is scale-free (1: the pull on each coefficient is as strong as the data's
-        own information about it would be from one column's worth of spread)."""
-        f = self.features(states)
-        cm = np.asarray(cm, float).ravel()
-        t0 = np.asarray(self.theta, float)
-        s2 = np.mean(f * f, axis=0)
-        reg = weight * cm.size * np.diag(s2)
-        t = np.linalg.solve(f.T @ f + reg, f.T @ cm + reg @ t0)
-        return MorelliMean(tuple(float(v) for v in t), self.mean_chord_ft)

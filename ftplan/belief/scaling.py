@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.atmosphere import density_slugft3
+from ftplan.core.atmosphere import density_slugft3
 
 if TYPE_CHECKING:
-    from ftplan.config import Envelope
+    from ftplan.settings import Envelope
 
 
 @dataclass(frozen=True)

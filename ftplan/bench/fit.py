@@ -39,8 +39,9 @@ import numpy as np
 
 from ftplan.belief.gp import GPBelief
 from ftplan.bench.plan import BENCH_MODELS, synthetic_belief
-from ftplan.config import Settings, load_settings
-from ftplan.maneuvers import action_space, synthesize
+from ftplan.maneuvers.profile import action_space
+from ftplan.maneuvers.synthesis import synthesize
+from ftplan.settings import Settings, load_settings
 
 TARGET_REFIT_S = {1000: 1.0}
 NEW_POINTS = 100  # one maneuver at 5 Hz is 60-120 samples
@@ -145,7 +146,7 @@ def _sortie_path(settings: Settings, data: GPBelief, n0: int, m: int, growth: fl
 
 
 def _sortie_rows(settings: Settings, data: GPBelief, n0: int, m: int, as_json: bool) -> None:
-    from ftplan.threads import one_blas_thread
+    from ftplan.core.threads import one_blas_thread
 
     with one_blas_thread():
         old = _sortie_path(settings, data, n0, m, 0.0)

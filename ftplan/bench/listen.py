@@ -16,7 +16,7 @@ import subprocess
 import sys
 import time
 
-from ftplan.config import load_settings
+from ftplan.settings import load_settings
 from ftplan.telemetry.listener import Listener
 from ftplan.telemetry.plausibility import PlausibilityGate
 from ftplan.telemetry.xplane import (

@@ -29,13 +29,14 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.acquisition import evaluation_grid, grid_weights, wivr
 from ftplan.aero import AeroModels, FuelModel, LiftModel, TrimModel
 from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
-from ftplan.config import Settings, load_settings
-from ftplan.maneuvers import Candidate, action_space, synthesize
+from ftplan.core.threads import one_blas_thread
+from ftplan.maneuvers.profile import action_space
+from ftplan.maneuvers.synthesis import Candidate, synthesize
 from ftplan.planners import PlanningState, make_planner
-from ftplan.threads import one_blas_thread
+from ftplan.planners.acquisition import evaluation_grid, grid_weights, wivr
+from ftplan.settings import Settings, load_settings
 
 # Plausible F-16-like models at 15,000 ft (what a baseline fit returns, to within a few %).
 BENCH_MODELS = AeroModels(

@@ -16,8 +16,8 @@ import socket
 import threading
 import time
 
-from ftplan.config import load_settings
-from ftplan.maneuvers import Maneuver
+from ftplan.maneuvers.card import Maneuver
+from ftplan.settings import load_settings
 from ftplan.sim.sender import XPlaneSender
 from ftplan.sim.standin import StandIn
 

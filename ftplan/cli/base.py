@@ -22,7 +22,7 @@ except ImportError:  # pragma: no cover - older typer on plain click
     from click.exceptions import Abort  # type: ignore[no-redef,assignment]
 from rich.console import Console
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 
 
 class _OneLineUsageErrors(typer.core.TyperGroup):
@@ -124,7 +124,7 @@ def _one_line_text(text: str, limit: int = 2000) -> str:
 
 
 def _print_json(data: Any) -> None:
-    from ftplan.fileio import plain
+    from ftplan.core.fileio import plain
 
     sys.stdout.write(json.dumps(_finite(plain(data)), indent=1, allow_nan=False) + "\n")
 

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from ftplan.cli.base import JsonFlag, SortieDir, _friendly, _print_json, app, err, out
-from ftplan.errors import SortieError
+from ftplan.core.errors import SortieError
 from ftplan.presentation import number
 
 # --------------------------------------------------------------------------- import / validate
@@ -74,8 +74,8 @@ def import_(
 def _report_validation(sortie_dirs: list[Path], figures: Path | None, json_out: bool) -> None:
     from rich.table import Table
 
-    from ftplan.sortie import Sortie
-    from ftplan.validation import leave_one_event_out, write_figures
+    from ftplan.evaluation.validation import leave_one_event_out, write_figures
+    from ftplan.sortie.folder import Sortie
 
     if len(sortie_dirs) != 1:
         raise SortieError("--validate: give one sortie folder")
@@ -108,8 +108,8 @@ def _report_validation(sortie_dirs: list[Path], figures: Path | None, json_out: 
 def _report_short_period(sortie_dirs: list[Path], figures: Path | None, json_out: bool) -> None:
     from rich.table import Table
 
-    from ftplan.shortperiod import check_against_history, require_model, write_figure
-    from ftplan.sortie import Sortie
+    from ftplan.evaluation.shortperiod import check_against_history, require_model, write_figure
+    from ftplan.sortie.folder import Sortie
 
     if len(sortie_dirs) != 1:
         raise SortieError("--short-period: give one sortie folder")

@@ -80,12 +80,16 @@ def report(
     paths = write_figures(rep.summary, figures) if figures is not None else []
     # --- takehome (issue 11): envelope maps, derivatives with uncertainty
     if figures is not None:
-        from ftplan.envelope import write_report_envelopes
+        from ftplan.report.envelopes import write_report_envelopes
 
         paths += write_report_envelopes(sortie_dirs, rep, figures)
     derivs: list[dict[str, Any]] = []
     if derivatives:
-        from ftplan.stability import derivatives_for, render_table, write_derivative_figures
+        from ftplan.evaluation.stability import (
+            derivatives_for,
+            render_table,
+            write_derivative_figures,
+        )
 
         derivs = derivatives_for(sortie_dirs, [])
         for d in derivs if figures is not None else []:
@@ -157,9 +161,9 @@ def campaign(
     fails alone and is reported; run the same command again to fly it from the start with its
     seed. Sorties already complete in OUT are kept, so a campaign can be resumed.
     """
-    from ftplan.campaign import parse_fuel_budgets, parse_policies, run_campaign
-    from ftplan.config import parse_profiles
+    from ftplan.campaign.run import parse_fuel_budgets, parse_policies, run_campaign
     from ftplan.report import build_report, write_figures
+    from ftplan.settings import parse_profiles
 
     pols = parse_policies(policies)
     profs = parse_profiles(profiles)
@@ -175,7 +179,7 @@ def campaign(
         with contextlib.ExitStack() as stack:
             executor = None
             if scheduler is not None:  # issue 11: Dask; workers get absolute paths
-                from ftplan.cluster import dask_executor
+                from ftplan.campaign.cluster import dask_executor
 
                 st.update(f"connecting to {scheduler} ...")
                 executor = stack.enter_context(dask_executor(scheduler, workers))
@@ -200,7 +204,7 @@ def campaign(
         typer.echo(f"ftplan: sortie {name} failed: {' '.join(msg.split())}", err=True)
     rep = build_report(result.sortie_dirs, figures=True)
     figs = write_figures(rep.summary, out_dir / "figures")
-    from ftplan.envelope import write_report_envelopes  # issue 11
+    from ftplan.report.envelopes import write_report_envelopes  # issue 11
 
     figs += write_report_envelopes(result.sortie_dirs, rep, out_dir / "figures")
     result.write_reports(rep, wall)
@@ -244,7 +248,7 @@ def export(
     """Every recorded maneuver's telemetry in one table for your own tools: a maneuver/event
     column, the card's parameters, units, the sortie's metadata, and an IRIG day-of-year time
     beside seconds. Parquet and HDF5 need the `export` extra (pyarrow, h5py)."""
-    from ftplan.export import export_sortie
+    from ftplan.sortie.export import export_sortie
 
     path = export_sortie(sortie_dir, out_file, fmt, force=force)
     out.print(f"wrote {path}", markup=False)

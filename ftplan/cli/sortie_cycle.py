@@ -25,8 +25,8 @@ from ftplan.cli.base import (
     print_rows,
 )
 from ftplan.cli.headless import _fly_sim_headless, _fly_xplane_headless
-from ftplan.errors import SortieError
-from ftplan.lock import sortie_lock
+from ftplan.core.errors import SortieError
+from ftplan.sortie.lock import sortie_lock
 
 # --------------------------------------------------------------------------- new / status
 
@@ -57,9 +57,9 @@ def new(
     json_out: JsonFlag = False,
 ) -> None:
     """Create a sortie folder with a snapshot of the settings; its first card is baseline 1."""
-    from ftplan.config import load_settings, with_fuel_budget
     from ftplan.cycle import next_card
-    from ftplan.sortie import Sortie
+    from ftplan.settings import load_settings, with_fuel_budget
+    from ftplan.sortie.folder import Sortie
 
     if source not in ("xplane", "sim"):  # "import" sorties are made by `ftplan import`
         raise SortieError(f"--source: {source!r} is not one of xplane, sim")
@@ -89,7 +89,7 @@ def new(
 def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     """Phase, the next command and the cards flown so far."""
     from ftplan.cycle import status as sortie_status
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     sortie = Sortie.load(sortie_dir)
     st = sortie_status(sortie)
@@ -131,7 +131,7 @@ def fly(
 ) -> None:
     """Record the next card's maneuver (the three baseline cards come first)."""
     from ftplan.cycle import require_fly
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     # before anything is recorded: --duration -5 or nan used to save an empty recording that
     # then blocked the card until `fly --force`
@@ -201,7 +201,7 @@ def update(
 ) -> None:
     """Ingest the newest maneuver (GP posterior update, no refit) and write its debrief."""
     from ftplan.cycle import update as do_update
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     with sortie_lock(sortie_dir, "update"):
         sortie = Sortie.load(sortie_dir)
@@ -223,7 +223,7 @@ def update(
 def fit_baseline(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     """After the three baseline maneuvers: fit lift/fuel/trim and the GP; freeze hyperparameters."""
     from ftplan.cycle import fit_baseline as do_fit
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     with sortie_lock(sortie_dir, "fit-baseline"):
         sortie = Sortie.load(sortie_dir)
@@ -245,9 +245,9 @@ def plan(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     """Run the sortie's policy and write the next card with its rationale."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
+    from ftplan.core.fileio import read_mapping
     from ftplan.cycle import plan as do_plan
-    from ftplan.fileio import read_mapping
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     with sortie_lock(sortie_dir, "plan"):
         sortie = Sortie.load(sortie_dir)

@@ -8,8 +8,8 @@ from typing import Annotated
 import typer
 
 from ftplan.cli.base import _friendly, app, out
-from ftplan.errors import SortieError
-from ftplan.lock import sortie_lock
+from ftplan.core.errors import SortieError
+from ftplan.sortie.lock import sortie_lock
 
 # --------------------------------------------------------------------------- sim
 
@@ -56,10 +56,10 @@ def sim(
     (or the cockpit) to record. With `--replay CSV --map MAP` it sends recorded flight-test
     data instead.
     """
-    from ftplan.config import load_settings
     from ftplan.cycle import next_card
+    from ftplan.settings import load_settings
     from ftplan.sim import serve
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
 
     if replay is not None or map_file is not None:
         _replay(replay, map_file, events, host, port, realtime)

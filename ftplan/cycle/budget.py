@@ -6,10 +6,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from ftplan.cycle.data import last_fuel_and_mach
-from ftplan.errors import SortieError
-from ftplan.fileio import atomic_write_yaml, now_iso
-from ftplan.sortie import Sortie
+from ftplan.core.errors import SortieError
+from ftplan.core.fileio import atomic_write_yaml, now_iso
+from ftplan.sortie.data import last_fuel_and_mach
+from ftplan.sortie.folder import Sortie
 
 
 @dataclass(frozen=True)

@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 
 from ftplan.aero import AeroModels
-from ftplan.cycle.data import clean_telemetry
-from ftplan.debrief import Debrief, trajectory_rms
-from ftplan.errors import FtplanError, SortieError
-from ftplan.maneuvers import Candidate
+from ftplan.aero.transition import AircraftState
+from ftplan.core.errors import FtplanError, SortieError
+from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import TransitionCosts
-from ftplan.sortie import ManeuverSlot, Sortie
+from ftplan.sortie.data import clean_telemetry
+from ftplan.sortie.debrief import Debrief, trajectory_rms
+from ftplan.sortie.folder import ManeuverSlot, Sortie
 from ftplan.telemetry.recorder import Telemetry
-from ftplan.transition import AircraftState
 
 
 def fit_models(

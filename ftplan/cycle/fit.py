@@ -6,37 +6,19 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-from ftplan.acquisition import evaluation_grid, grid_weights, weighted_uncertainty
+from ftplan.belief.calibration import belief_calibration
 from ftplan.belief.gp import GPBelief
-from ftplan.calibration import GridCalibration, belief_calibration
+from ftplan.core.fileio import now_iso
 from ftplan.cycle.cost import fit_models
-from ftplan.cycle.data import clean_telemetry, gp_training_data, grid_truth
 from ftplan.cycle.plan import candidates
-from ftplan.fileio import now_iso
-from ftplan.metrics import grid_rmse, weighted_rmse
-from ftplan.sortie import Phase, Sortie
-
-
-@dataclass(frozen=True)
-class FitSummary:
-    """What fit-baseline produced (also what the model store keeps as the fit record)."""
-
-    n_train: int
-    U0: float
-    true_rmse: float | None
-    true_rmse_all: float | None  # uniform over the whole grid (= true_rmse with uniform weights)
-    length_scales: tuple[float, ...]
-    signal_variance: float
-    noise_variance: float
-    log_marginal_likelihood: float
-    cm_methods: tuple[str, ...]
-    fit_seconds: float
-    profile: str = "paper"
-    calibration: GridCalibration | None = None  # stand-in only
+from ftplan.evaluation.metrics import grid_rmse, weighted_rmse
+from ftplan.planners.acquisition import evaluation_grid, grid_weights, weighted_uncertainty
+from ftplan.sortie.data import clean_telemetry, gp_training_data, grid_truth
+from ftplan.sortie.fitrecord import FitSummary
+from ftplan.sortie.folder import Phase, Sortie
 
 
 def fit_baseline(sortie: Sortie) -> FitSummary:

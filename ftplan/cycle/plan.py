@@ -1,27 +1,23 @@
 """plan: run the sortie's policy on the current belief and write the next card with its
-rationale (the plan's inputs and reasons go to the model store's plans/NN/)."""
+rationale, in five steps: candidates (gather) -> prune -> choose -> stop (the fuel budget) ->
+record (plans/NN/ in the model store, and the card)."""
 
 from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ftplan.aero import AeroModels
-from ftplan.config import Flight
-from ftplan.cycle.budget import end_by_budget, fuel_budget_state
+from ftplan.core.errors import SortieError
+from ftplan.cycle.budget import FuelBudgetState, end_by_budget, fuel_budget_state
 from ftplan.cycle.cost import transition_costs
-from ftplan.cycle.data import last_fuel_and_mach
-from ftplan.errors import SortieError
-from ftplan.maneuvers import (
-    Candidate,
-    action_space,
-    commanded_g,
-    duration_s,
-    synthesize,
-    transition_fuel_lb,
-)
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import action_space, commanded_g, duration_s
+from ftplan.maneuvers.synthesis import Candidate, synthesize, transition_fuel_lb
 from ftplan.planners import (
     CandidateScore,
     NoFeasibleActionError,
@@ -29,11 +25,14 @@ from ftplan.planners import (
     Rationale,
     make_planner,
 )
-from ftplan.planners.base import ProgressFn
+from ftplan.planners.base import ProgressFn, TransitionCosts
 from ftplan.planners.feasibility import assess, pruned_candidates
 from ftplan.planners.rationale import RepeatNote
 from ftplan.presentation.why import why_line
-from ftplan.sortie import Card, Phase, Sortie
+from ftplan.settings import Flight
+from ftplan.sortie.data import last_fuel_and_mach
+from ftplan.sortie.folder import Card, Phase, Sortie
+from ftplan.sortie.store import ModelState
 
 
 def candidates(
@@ -68,16 +67,92 @@ def repeat_note(rationale: Rationale, flown: list[str], u0: float) -> RepeatNote
     )
 
 
+@dataclass(frozen=True)
+class PlanRecord:
+    """What plans/NN/rationale.json holds: the planner's typed rationale and the cycle's context
+    of the plan (the keys after the rationale's own, in this order)."""
+
+    rationale: Rationale
+    chosen_index: int | None  # into the candidates; None: a card outside the action space
+    maneuver: Maneuver
+    policy: str
+    step: int  # k of the planned cards, from 1
+    n_train: int
+    mach_now: float
+    fuel_now_lb: float
+    plan_wall_s: float
+    dU_predicted: float | None = None  # J_acq of the chosen card / U_0
+    fuel_budget: dict[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = self.rationale.to_dict()
+        d.update(
+            {"chosen_index": self.chosen_index, "maneuver": self.maneuver.to_dict(),
+             "policy": self.policy, "step": self.step, "n_train": self.n_train,
+             "mach_now": self.mach_now, "fuel_now_lb": self.fuel_now_lb,
+             "plan_wall_s": self.plan_wall_s}
+        )  # fmt: skip
+        if self.dU_predicted is not None:
+            d["dU_predicted"] = self.dU_predicted
+        if self.fuel_budget is not None:
+            d["fuel_budget"] = self.fuel_budget
+        return d
+
+
+@dataclass(frozen=True)
+class PlanInputs:
+    """Step 1, candidates: where the aircraft is and every card it could fly next, priced."""
+
+    state: ModelState
+    index: int  # the card's number in the sortie
+    k: int  # the planned card's number
+    mach: float
+    fuel_lb: float
+    weight_lb: float
+    cands: list[Candidate]
+    costs: TransitionCosts | None
+    trans: np.ndarray  # transition fuel to each candidate, lb
+
+
+@dataclass(frozen=True)
+class Chosen:
+    """Step 3, choose: the planner's card with its rationale and predicted cost."""
+
+    candidate: Candidate
+    index: int | None
+    fuel_lb: float  # transition + maneuver
+    rationale: Rationale
+    wall_s: float
+
+
 def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
-    """Run the sortie's policy on the current belief and write the next card with its rationale.
+    """Run the sortie's policy on the current belief and write the next card with its rationale:
+    candidates -> prune -> choose -> stop -> record.
 
     A fuel-budgeted sortie whose next card does not fit in the budget left is marked done
     (end.yaml) instead, and None is returned."""
     sortie.require_phase("plan", Phase.PLAN)
+    inputs = gather(sortie)
+    pruned = prune(sortie, inputs)
+    budget = fuel_budget_state(sortie)
+    try:
+        chosen = choose(sortie, inputs, pruned, budget, progress)
+    except NoFeasibleActionError as e:
+        assert budget is not None  # with nothing pruned everywhere, only a budget ends the plan
+        end_by_budget(sortie, budget, cheapest_fuel(inputs, pruned), str(e))
+        return None
+    if budget is not None and chosen.fuel_lb > budget.left_lb:  # the fixed card's next one
+        m = chosen.candidate.maneuver
+        end_by_budget(sortie, budget, chosen.fuel_lb, f"next card {m.id} does not fit")
+        return None
+    return record(sortie, inputs, chosen, budget)
+
+
+def gather(sortie: Sortie) -> PlanInputs:
+    """Step 1: the model, the aircraft's fuel and Mach after the last card, every candidate
+    synthesized with the fitted models and its transition fuel."""
     state = sortie.model.load()
     slots = sortie.slots()
-    index = len(slots) + 1
-    k = sum(1 for s in slots if s.kind == "planned") + 1
     last = last_fuel_and_mach(sortie)
     if last is None:
         raise SortieError(f"{sortie.path}: no recorded maneuver to plan from")
@@ -92,90 +167,128 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
         )
     else:
         trans = costs.root
-    pruned = None
-    if settings.feasibility.prune:  # cards the aircraft cannot fly as written, and why
-        pruned = pruned_candidates(cands, state.models, settings, weight)
-        if len(pruned) == len(cands) and sortie.policy != "fixed":
-            first = next(iter(pruned.values()))
-            raise SortieError(f"plan: the aircraft cannot fly any candidate (e.g. {first})")
-    planner = make_planner(sortie.policy, settings, seed=sortie.seed * 1000 + index)
-    budget = fuel_budget_state(sortie)
-    left = None if budget is None else budget.left_lb
-    t0 = time.perf_counter()
-    try:
-        result = planner.plan(
-            state.belief,
-            state.grid,
-            state.weights,
-            PlanningState(mach=mach, fuel_remaining_lb=fuel, step=k - 1, budget_lb=left),
-            cands,
-            progress,
-            transitions=costs,
-            pruned=pruned,
-        )
-    except NoFeasibleActionError as e:
-        assert budget is not None  # with nothing pruned everywhere, only a budget ends the plan
-        cheapest = float(
-            min(
-                c.base_fuel_lb + t
-                for i, (c, t) in enumerate(zip(cands, trans, strict=True))
-                if i not in (pruned or {})
-            )
-        )
-        end_by_budget(sortie, budget, cheapest, str(e))
+    k = sum(1 for s in slots if s.kind == "planned") + 1
+    return PlanInputs(state, len(slots) + 1, k, mach, fuel, weight, cands, costs, trans)
+
+
+def prune(sortie: Sortie, inputs: PlanInputs) -> dict[int, str] | None:
+    """Step 2: the cards the aircraft cannot fly as written, and why (feasibility.prune)."""
+    settings = sortie.settings
+    if not settings.feasibility.prune:
         return None
+    pruned = pruned_candidates(inputs.cands, inputs.state.models, settings, inputs.weight_lb)
+    if len(pruned) == len(inputs.cands) and sortie.policy != "fixed":
+        first = next(iter(pruned.values()))
+        raise SortieError(f"plan: the aircraft cannot fly any candidate (e.g. {first})")
+    return pruned
+
+
+def choose(
+    sortie: Sortie,
+    inputs: PlanInputs,
+    pruned: dict[int, str] | None,
+    budget: FuelBudgetState | None,
+    progress: ProgressFn | None,
+) -> Chosen:
+    """Step 3: the policy's card on the current belief, with why (NoFeasibleActionError when no
+    card fits the budget left)."""
+    settings, state = sortie.settings, inputs.state
+    planner = make_planner(sortie.policy, settings, seed=sortie.seed * 1000 + inputs.index)
+    t0 = time.perf_counter()
+    result = planner.plan(
+        state.belief,
+        state.grid,
+        state.weights,
+        PlanningState(
+            mach=inputs.mach,
+            fuel_remaining_lb=inputs.fuel_lb,
+            step=inputs.k - 1,
+            budget_lb=None if budget is None else budget.left_lb,
+        ),
+        inputs.cands,
+        progress,
+        transitions=inputs.costs,
+        pruned=pruned,
+    )
     wall = time.perf_counter() - t0
     m = result.maneuver
-    flown = [sortie.read_card(s).maneuver.id for s in slots if s.kind == "planned"]
+    flown = [sortie.read_card(s).maneuver.id for s in sortie.slots() if s.kind == "planned"]
     why = dataclasses.replace(
         result.rationale, repeat=repeat_note(result.rationale, flown, state.U0)
     )
-    rationale = why.to_dict()
-    rationale.update(
-        {"chosen_index": result.index, "maneuver": m.to_dict(), "policy": sortie.policy,
-         "step": k, "n_train": state.belief.n, "mach_now": mach, "fuel_now_lb": fuel,
-         "plan_wall_s": wall}
-    )  # fmt: skip
-    if result.index is None:  # e.g. the fixed card's M0.5 / 4 g, pruned from the action space
-        chosen = synthesize(m, state.models, settings, weight)
-        alone = transition_costs(sortie, state.models, [chosen], weight)
-        chosen_trans = (
-            transition_fuel_lb(mach, m.mach, state.models, settings)
-            if alone is None
-            else float(alone.root[0])
+    if result.index is not None:
+        c = inputs.cands[result.index]
+        return Chosen(
+            c, result.index, c.base_fuel_lb + float(inputs.trans[result.index]), why, wall
         )
-        chosen_fuel = chosen.base_fuel_lb + chosen_trans
-        if settings.feasibility.prune:  # the fixed card flies it all the same, warned
-            verdict = assess(chosen, state.models, settings, weight)
-            if not verdict.ok:
-                why = dataclasses.replace(why, warning="; ".join(verdict.reasons))
-                rationale = {**rationale, **why.to_dict()}
-    else:
-        chosen = cands[result.index]
-        chosen_fuel = chosen.base_fuel_lb + trans[result.index]
-        jacq = next(r["j_acq"] for r in rationale["candidates"] if r["id"] == m.id)
-        rationale["dU_predicted"] = float(jacq) / state.U0
-    if budget is not None and chosen_fuel > budget.left_lb:  # the fixed card's next maneuver
-        end_by_budget(sortie, budget, float(chosen_fuel), f"next card {m.id} does not fit")
-        return None
-    if budget is not None:
-        rationale["fuel_budget"] = budget.to_dict()
+    # a card outside the action space (the fixed card's M0.5 / 4 g when pruned from it)
+    chosen = synthesize(m, state.models, settings, inputs.weight_lb)
+    alone = transition_costs(sortie, state.models, [chosen], inputs.weight_lb)
+    trans = (
+        transition_fuel_lb(inputs.mach, m.mach, state.models, settings)
+        if alone is None
+        else float(alone.root[0])
+    )
+    if settings.feasibility.prune:  # the fixed card flies it all the same, warned
+        verdict = assess(chosen, state.models, settings, inputs.weight_lb)
+        if not verdict.ok:
+            why = dataclasses.replace(why, warning="; ".join(verdict.reasons))
+    return Chosen(chosen, None, chosen.base_fuel_lb + trans, why, wall)
+
+
+def cheapest_fuel(inputs: PlanInputs, pruned: dict[int, str] | None) -> float:
+    """The cheapest flyable card's fuel, transition included (what a budget end reports)."""
+    return float(
+        min(
+            c.base_fuel_lb + t
+            for i, (c, t) in enumerate(zip(inputs.cands, inputs.trans, strict=True))
+            if i not in (pruned or {})
+        )
+    )
+
+
+def record(
+    sortie: Sortie, inputs: PlanInputs, chosen: Chosen, budget: FuelBudgetState | None
+) -> Card:
+    """Step 5: the plan's inputs and reasons into plans/NN/, the card into its folder."""
+    settings, state = sortie.settings, inputs.state
+    m = chosen.candidate.maneuver
+    du = None
+    if chosen.index is not None:
+        jacq = next(c.j_acq for c in chosen.rationale.candidates if c.id == m.id)
+        du = float(jacq) / state.U0
+    plan_record = PlanRecord(
+        rationale=chosen.rationale,
+        chosen_index=chosen.index,
+        maneuver=m,
+        policy=sortie.policy,
+        step=inputs.k,
+        n_train=state.belief.n,
+        mach_now=inputs.mach,
+        fuel_now_lb=inputs.fuel_lb,
+        plan_wall_s=chosen.wall_s,
+        dU_predicted=du,
+        fuel_budget=None if budget is None else budget.to_dict(),
+    )
     sortie.model.save_plan(
-        index, cands, trans, state.belief, rationale, state.models,
-        _prediction(chosen, float(chosen_fuel), settings.flight),
+        inputs.index, inputs.cands, inputs.trans, state.belief, plan_record.to_dict(),
+        state.models, _prediction(chosen.candidate, chosen.fuel_lb, settings.flight),
     )  # fmt: skip
     card = Card(
-        index=index,
+        index=inputs.index,
         kind="planned",
-        k=k,
+        k=inputs.k,
         total=sortie.n_planned,
         maneuver=m,
         expected_duration_s=duration_s(m, settings.flight),
-        expected_fuel_lb=float(chosen_fuel),
-        rationale=why_line(why),
+        expected_fuel_lb=float(chosen.fuel_lb),
+        rationale=why_line(chosen.rationale),
     )
     sortie.write_card(card)
-    sortie.log("planned", index=index, policy=sortie.policy, maneuver=m.to_dict(), wall_s=wall)
+    sortie.log(
+        "planned", index=inputs.index, policy=sortie.policy, maneuver=m.to_dict(),
+        wall_s=chosen.wall_s,
+    )  # fmt: skip
     return card
 
 

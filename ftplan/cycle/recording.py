@@ -9,10 +9,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ftplan.core.errors import SortieError
+from ftplan.core.fileio import atomic_write_yaml, move_aside, now_iso
 from ftplan.cycle.status import next_card
-from ftplan.errors import SortieError
-from ftplan.fileio import atomic_write_yaml, move_aside, now_iso
-from ftplan.sortie import Card, ManeuverSlot, Phase, Sortie
+from ftplan.sortie.folder import Card, ManeuverSlot, Phase, Sortie
 from ftplan.telemetry.link import LinkState
 from ftplan.telemetry.recorder import Recorder, RecordingError, has_data_rows
 from ftplan.telemetry.tally import LinkTally

@@ -6,9 +6,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ftplan.errors import SortieError
-from ftplan.maneuvers import duration_s
-from ftplan.sortie import Card, Phase, Sortie
+from ftplan.core.errors import SortieError
+from ftplan.maneuvers.profile import duration_s
+from ftplan.sortie.folder import Card, Phase, Sortie
 
 
 @dataclass(frozen=True)

@@ -9,24 +9,24 @@ import dataclasses
 
 import numpy as np
 
-from ftplan import acceptance
-from ftplan.acquisition import weighted_uncertainty
+from ftplan.belief.calibration import HeldOutCheck, belief_calibration, heldout_check
 from ftplan.belief.gp import GPBelief
-from ftplan.calibration import HeldOutCheck, belief_calibration, heldout_check
+from ftplan.core.errors import SortieError
+from ftplan.core.fileio import atomic_write_yaml
 from ftplan.cycle.cost import predicted_vs_flown, refit_on_flown
-from ftplan.cycle.data import (
+from ftplan.cycle.status import baseline_card
+from ftplan.evaluation.metrics import du_step, grid_rmse, weighted_rmse
+from ftplan.maneuvers.profile import duration_s
+from ftplan.planners.acquisition import weighted_uncertainty
+from ftplan.sortie import acceptance
+from ftplan.sortie.data import (
     gp_training_data,
     last_fuel_and_mach,
     recording_source,
     telemetry,
 )
-from ftplan.cycle.status import baseline_card
-from ftplan.debrief import Debrief, flight_quality
-from ftplan.errors import SortieError
-from ftplan.fileio import atomic_write_yaml
-from ftplan.maneuvers import duration_s
-from ftplan.metrics import du_step, grid_rmse, weighted_rmse
-from ftplan.sortie import Phase, Sortie
+from ftplan.sortie.debrief import Debrief, flight_quality
+from ftplan.sortie.folder import Phase, Sortie
 
 
 def update(sortie: Sortie, accept_partial: bool = False) -> Debrief:

@@ -23,14 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ftplan.config import deep_merge, load_settings, profile_overlay
-from ftplan.debrief import flight_quality
-from ftplan.errors import ConfigError, SortieError
-from ftplan.fileio import atomic_write_yaml, now_iso
+from ftplan.core.errors import ConfigError, SortieError
+from ftplan.core.fileio import atomic_write_yaml, now_iso
 from ftplan.importer.mapping import TANK_CHANNEL_SPECS, ImportMap, load_import_map
 from ftplan.importer.table import ImportedEvent, ImportError_, read_events
-from ftplan.maneuvers import Maneuver
-from ftplan.sortie import IMPORT_SOURCE, Card, Sortie
+from ftplan.maneuvers.card import Maneuver
+from ftplan.settings import Settings, deep_merge, load_settings, profile_overlay
+from ftplan.sortie.debrief import flight_quality
+from ftplan.sortie.folder import IMPORT_SOURCE, Card, Sortie
 from ftplan.telemetry.channels import CHANNELS
 from ftplan.telemetry.recorder import Recorder
 
@@ -117,8 +117,8 @@ def import_flight_test(
     imap: ImportMap = load_import_map(map_path)
     evs = read_events(csv_path, imap, events)
     maneuvers = [flown_maneuver(e) for e in evs]
-    overrides = deep_merge(profile_overlay(profile) if profile else {}, imap.settings)
-    overrides = deep_merge(overrides, {"baseline": [m.to_dict() for m in maneuvers]})
+    overrides = deep_merge(profile_overlay(profile) if profile else {}, imap.settings, Settings)
+    overrides = deep_merge(overrides, {"baseline": [m.to_dict() for m in maneuvers]}, Settings)
     try:
         settings = load_settings(config, overrides=overrides)
     except ConfigError as e:

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ftplan.config import CONFIG_DIR, build, read_yaml, value_range
-from ftplan.errors import ConfigError
+from ftplan.core.errors import ConfigError
+from ftplan.settings import CONFIG_DIR, build, read_yaml, value_range
 from ftplan.telemetry.channels import BY_NAME, Channel
 from ftplan.telemetry.xplane import UNITS
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ftplan.atmosphere import density_slugft3, temperature_k
-from ftplan.errors import FtplanError
+from ftplan.core.atmosphere import density_slugft3, temperature_k
+from ftplan.core.errors import FtplanError
 from ftplan.importer.mapping import TANK_CHANNELS, TEMPERATURE_UNITS, ImportMap
 from ftplan.telemetry.channels import CHANNEL_NAMES
 from ftplan.telemetry.xplane import UNITS

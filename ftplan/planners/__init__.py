@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.planners.base import (
     NoFeasibleActionError,
     Planner,
@@ -24,7 +24,7 @@ from ftplan.planners.mcts import MCTSPlanner
 from ftplan.planners.rationale import CandidateScore, PlanningState, Rationale
 
 if TYPE_CHECKING:
-    from ftplan.config import Settings
+    from ftplan.settings import Settings
 
 POLICIES: dict[str, type[Planner]] = {
     "mcts": MCTSPlanner,

@@ -28,14 +28,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ftplan.acquisition import j_acq, weighted_uncertainty, wivr
-from ftplan.errors import FtplanError
-from ftplan.maneuvers import Candidate, Maneuver, kt_per_mach, transition_fuel
+from ftplan.aero.transition import kt_per_mach, transition_fuel
+from ftplan.core.errors import FtplanError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.synthesis import Candidate
+from ftplan.planners.acquisition import j_acq, weighted_uncertainty, wivr
 from ftplan.planners.rationale import CandidateScore, PlanningState, Pruned, Rationale
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
-    from ftplan.config import RewardSettings, Settings
+    from ftplan.settings import RewardSettings, Settings
 
 ProgressFn = Callable[[int, int], None]
 """progress(done, total): completed simulations out of the budget (the UI's progress bar)."""

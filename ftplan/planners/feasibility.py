@@ -25,12 +25,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ftplan.aero.authority import load_factor_reach
-from ftplan.limits import AircraftLimits, check_maneuver
+from ftplan.settings.limits import check_maneuver
+from ftplan.settings.types import AircraftLimits
 
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels
-    from ftplan.config import Settings
-    from ftplan.maneuvers import Candidate
+    from ftplan.maneuvers.synthesis import Candidate
+    from ftplan.settings import Settings
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ftplan.errors import FtplanError
-from ftplan.maneuvers import Candidate, Maneuver
+from ftplan.core.errors import FtplanError
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import (
     Planner,
     PlanningState,
@@ -27,7 +28,7 @@ from ftplan.planners.base import (
 )
 
 if TYPE_CHECKING:
-    from ftplan.config import Settings
+    from ftplan.settings import Settings
 
 
 class CardExhaustedError(FtplanError):

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.maneuvers import Candidate
+from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import (
     NoFeasibleActionError,
     Planner,
@@ -26,7 +26,7 @@ from ftplan.planners.base import (
 )
 
 if TYPE_CHECKING:
-    from ftplan.config import GreedySettings, Settings
+    from ftplan.settings import GreedySettings, Settings
 
 
 class GreedyPlanner(Planner):

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.maneuvers import Candidate
+from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import (
     NoFeasibleActionError,
     Planner,
@@ -37,7 +37,7 @@ from ftplan.planners.base import (
 from ftplan.planners.rationale import LookaheadTrace
 
 if TYPE_CHECKING:
-    from ftplan.config import LookaheadSettings, Settings
+    from ftplan.settings import LookaheadSettings, Settings
 
 
 @dataclass

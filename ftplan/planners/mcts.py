@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.maneuvers import Candidate
+from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import (
     NoFeasibleActionError,
     Planner,
@@ -42,7 +42,7 @@ from ftplan.planners.base import (
 )
 
 if TYPE_CHECKING:
-    from ftplan.config import MCTSSettings, Settings
+    from ftplan.settings import MCTSSettings, Settings
 
 PROGRESS_EVERY = 10  # simulations between progress callbacks
 

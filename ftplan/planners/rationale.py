@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ftplan.errors import SortieError
+from ftplan.core.errors import SortieError
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ the order both front ends show them; one missing-value marker, MISSING); cli/ pr
 console and tui/ puts it in its panels, both through presentation.table.
 """
 
-from ftplan.presentation.card import card_phase, card_rows, maneuver_text
+from ftplan.presentation.card import card_phase, card_rows
 from ftplan.presentation.debrief import belief_rows, calibration_rows, flight_rows, update_line
 from ftplan.presentation.fit import fit_line, fit_rows
 from ftplan.presentation.rows import MISSING, Row, number, one_line, with_unit
@@ -24,7 +24,6 @@ __all__ = [
     "fit_line",
     "fit_rows",
     "flight_rows",
-    "maneuver_text",
     "number",
     "one_line",
     "update_line",

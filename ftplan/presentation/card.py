@@ -7,13 +7,7 @@ from typing import TYPE_CHECKING
 from ftplan.presentation.rows import MISSING, Row, number
 
 if TYPE_CHECKING:
-    from ftplan.maneuver import Maneuver
-    from ftplan.slot import Card
-
-
-def maneuver_text(m: Maneuver) -> str:
-    """Compact card text for tables, e.g. M0.70 3/-0.5 g 1.5/1.5 g/s (report, campaign JSON)."""
-    return f"M{m.mach:.2f} {m.g_peak:g}/{m.g_min:g} g {m.gdot_up:g}/{abs(m.gdot_down):g} g/s"
+    from ftplan.sortie.slot import Card
 
 
 def card_phase(card: Card) -> str:

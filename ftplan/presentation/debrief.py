@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 from ftplan.presentation.rows import MISSING, Row, number, one_line, with_unit
 
 if TYPE_CHECKING:
-    from ftplan.calibration import GridCalibration, HeldOutCheck
-    from ftplan.debrief import Debrief
+    from ftplan.belief.calibration import GridCalibration, HeldOutCheck
+    from ftplan.sortie.debrief import Debrief
     from ftplan.telemetry.recorder import GapSummary
 
 # the update-and-plan screen's one line after update

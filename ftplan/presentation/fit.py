@@ -8,7 +8,7 @@ from ftplan.presentation.debrief import calibration_rows
 from ftplan.presentation.rows import Row, number, one_line
 
 if TYPE_CHECKING:
-    from ftplan.cycle.fit import FitSummary
+    from ftplan.sortie.fitrecord import FitSummary
 
 FIT_LINE = ("U_0", "true RMSE", "2σ coverage")
 

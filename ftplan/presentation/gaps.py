@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
+from ftplan.telemetry.recorder import gap_summary, read_telemetry
 
 if TYPE_CHECKING:
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
     from ftplan.telemetry.recorder import GapSummary
 
 
 def recorded_gaps(sortie: Sortie, index: int) -> GapSummary | None:
     """gap_summary of maneuver `index`'s telemetry; None when it cannot be read."""
-    from ftplan.telemetry.recorder import gap_summary, read_telemetry
 
     try:
         tel = read_telemetry(sortie.slot_for(index).telemetry_path)

@@ -14,7 +14,7 @@ from ftplan.presentation.rows import Row
 from ftplan.presentation.why import Why
 
 if TYPE_CHECKING:
-    from ftplan.slot import Card
+    from ftplan.sortie.slot import Card
 
 _STYLE = {"dim": "dim", "warn": "yellow", "bold": "bold"}
 

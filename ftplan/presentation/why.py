@@ -6,12 +6,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ftplan.core.errors import FtplanError
 from ftplan.planners.rationale import CandidateScore, Rationale, RepeatNote
 from ftplan.presentation.rows import MISSING, number, with_unit
 
 if TYPE_CHECKING:
-    from ftplan.slot import Card
-    from ftplan.sortie import Sortie
+    from ftplan.sortie.folder import Sortie
+    from ftplan.sortie.slot import Card
 
 FIXED_NOTE = "the fixed test card, in order (Table I)"
 
@@ -86,7 +87,6 @@ def infeasible_notes(r: Rationale) -> list[str]:
 def card_why(sortie: Sortie, card: Card) -> Why | None:
     """The card's why: from its plan's rationale.json, else its own rationale line (baseline,
     imported, a plan without per-candidate data); None for a card with neither."""
-    from ftplan.errors import FtplanError
 
     if card.kind == "planned":
         try:

@@ -16,9 +16,10 @@ from typing import Any
 from rich.console import Console, Group
 from rich.text import Text
 
-from ftplan import prediction
-from ftplan.envelope import envelope_sets, envelope_text
-from ftplan.metrics import SortieMetrics
+from ftplan.evaluation.envelope import envelope_sets, envelope_text
+from ftplan.evaluation.metrics import SortieMetrics
+from ftplan.evaluation.prediction import summarize_prediction
+from ftplan.report import prediction
 from ftplan.report.figures import write_figures
 from ftplan.report.summary import (
     LOWER_IS_BETTER,
@@ -112,7 +113,7 @@ def build_report(paths: Iterable[str | Path], figures: bool = False) -> Report:
     sets = envelope_sets(paths, group_of(metrics), (False, True) if figures else (False,), skipped)
     envs = sets[False]
     summary = summarize(metrics)
-    summary["prediction"] = prediction.summarize_prediction(metrics, group_of(metrics))
+    summary["prediction"] = summarize_prediction(metrics, group_of(metrics))
     summary["skipped"] = skipped
     order = list(summary["policies"])  # policy maps in the tables' order
     envs.sort(key=lambda e: order.index(e.name) if e.kind == "policy" else 0)

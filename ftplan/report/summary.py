@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from ftplan.errors import SortieError
-from ftplan.metrics import SortieMetrics, mean_sd, welch_greater
-from ftplan.sortie import Sortie
+from ftplan.core.errors import SortieError
+from ftplan.evaluation.metrics import SortieMetrics, mean_sd, welch_greater
+from ftplan.sortie.discover import find_sorties
+from ftplan.sortie.folder import Sortie
 
 METRICS = (
     "dU_tot",
@@ -35,23 +36,6 @@ POLICY_NAMES = {
     "greedy": "Greedy-wIVR",
     "fixed": "Fixed card",
 }
-
-
-def find_sorties(paths: Iterable[str | Path]) -> list[tuple[Path, bool]]:
-    """(sortie folder, named directly) for each path: a sortie folder, or a folder of sortie
-    folders (a campaign's OUT)."""
-    out: list[tuple[Path, bool]] = []
-    for p in map(Path, paths):
-        if (p / "sortie.yaml").exists():
-            out.append((p, True))
-        elif p.is_dir():
-            found = sorted(q for q in p.iterdir() if (q / "sortie.yaml").exists())
-            if not found:
-                raise SortieError(f"{p}: neither a sortie folder nor a folder of sorties")
-            out.extend((q, False) for q in found)
-        else:
-            raise SortieError(f"{p}: no such sortie folder")
-    return out
 
 
 def load_metrics(

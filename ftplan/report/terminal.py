@@ -9,8 +9,8 @@ from typing import Any
 from rich.markup import escape
 from rich.table import Table
 
-from ftplan.metrics import SortieMetrics
-from ftplan.presentation import maneuver_text, number
+from ftplan.evaluation.metrics import SortieMetrics
+from ftplan.presentation import number
 from ftplan.report.summary import LOWER_IS_BETTER, METRICS, POLICY_NAMES, group_name
 
 
@@ -49,7 +49,7 @@ def sortie_table(m: SortieMetrics) -> Table:
     for i, d in enumerate(m.baseline, start=1):
         t.add_row(
             str(i),
-            f"[dim]B[/] {maneuver_text(d.maneuver)}",
+            f"[dim]B[/] {d.maneuver.label()}",
             _fmt(d.fuel_since_previous_lb, ".0f"),
             "—",
             "—",

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import jsbsim
 import numpy as np
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 
 MODEL = "f16"
 # Internal tanks 0 and 1 hold 3,486 lb each (f16.xml); tanks 2-3 are external and stay empty.

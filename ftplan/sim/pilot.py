@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ftplan.atmosphere import G0_FPS2
-from ftplan.maneuvers import Maneuver
+from ftplan.core.atmosphere import G0_FPS2
+from ftplan.maneuvers.card import Maneuver
 from ftplan.sim.f16 import STICK_LIMITS, PitchSchedule, SimError, pitch_schedule
 from ftplan.sim.simconfig import ExecutionNoise, PilotGains
 

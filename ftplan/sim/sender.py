@@ -10,7 +10,7 @@ from __future__ import annotations
 import socket
 from collections.abc import Mapping
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.telemetry.xplane import XPlaneConfig, default_config, encode_frame
 
 

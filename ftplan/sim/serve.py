@@ -12,12 +12,12 @@ import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 
-from ftplan.config import Settings, load_settings
-from ftplan.maneuvers import Maneuver
+from ftplan.maneuvers.card import Maneuver
+from ftplan.settings import Settings, load_settings
+from ftplan.sim.driver import StandInDriver
 from ftplan.sim.sender import XPlaneSender
 from ftplan.sim.simconfig import SimConfig
 from ftplan.sim.standin import Frame, StandIn
-from ftplan.sources.standin import StandInDriver
 
 HOLD_CHUNK_S = 1.0  # holds run in chunks so a stop request is seen within a second
 

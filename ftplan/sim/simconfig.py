@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ftplan.config import CONFIG_DIR, build, read_yaml, value_range
-from ftplan.errors import ConfigError
+from ftplan.core.errors import ConfigError
+from ftplan.settings import CONFIG_DIR, build, read_yaml, value_range
 
 DEFAULT_SIM_CONFIG = CONFIG_DIR / "sim.yaml"
 

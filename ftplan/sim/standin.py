@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ftplan.config import Settings
-from ftplan.maneuvers import Maneuver, commanded_g, commanded_g_rate, duration_s
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g, commanded_g_rate, duration_s
+from ftplan.settings import Settings
 from ftplan.sim.f16 import (
     F16,
     PitchSchedule,

@@ -20,7 +20,7 @@ import jsbsim
 import numpy as np
 
 from ftplan.belief import STATE_NAMES
-from ftplan.config import Settings
+from ftplan.settings import Settings
 from ftplan.sim.f16 import initial_conditions, new_exec
 
 # The GP state order has one definition; truth evaluates states in that order.

@@ -14,13 +14,13 @@ from ftplan.cycle.recording import (
     require_fly,
 )
 from ftplan.cycle.status import next_card
-from ftplan.sortie import SOURCES, Card, Sortie
+from ftplan.sortie.folder import SOURCES, Card, Sortie
 from ftplan.telemetry.link import LinkState
 from ftplan.telemetry.listener import Listener
 from ftplan.telemetry.plausibility import PlausibilityGate
 
 if TYPE_CHECKING:
-    from ftplan.config import Aircraft
+    from ftplan.settings import Aircraft
 
 Tick = Callable[[ManeuverRecording, Frame, LinkState], None]
 """on_tick(recording, latest frame, link): about once a second while a source records."""

@@ -13,13 +13,13 @@ import time
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
+from ftplan.core.errors import SortieError
 from ftplan.cycle.recording import ManeuverRecording, RecordingSummary, discard_recording
-from ftplan.errors import SortieError
 from ftplan.sources.base import Frame, TelemetrySource, Tick, listener_for
 from ftplan.telemetry.xpconnect import connect, map_notes
 
 if TYPE_CHECKING:
-    from ftplan.config import Aircraft
+    from ftplan.settings import Aircraft
 
 
 class XPlaneSource(TelemetrySource):

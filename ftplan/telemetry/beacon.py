@@ -17,7 +17,7 @@ import struct
 import time
 from dataclasses import dataclass
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 
 BEACON_GROUP = "239.255.1.1"
 BEACON_PORT = 49707

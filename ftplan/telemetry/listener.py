@@ -26,7 +26,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.telemetry.channels import Frame, empty_frame
 from ftplan.telemetry.link import LinkMonitor, LinkState
 from ftplan.telemetry.plausibility import PlausibilityGate

@@ -20,12 +20,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ftplan import atmosphere as atm
-from ftplan.limits import AircraftLimits
+from ftplan.core import atmosphere as atm
+from ftplan.settings.types import AircraftLimits
 from ftplan.telemetry.channels import REQUIRED_CHANNELS
 
 if TYPE_CHECKING:
-    from ftplan.config import Aircraft
+    from ftplan.settings import Aircraft
 
 NZ_MARGIN_G = 5.0  # beyond the load limits: an overstress is still data, 15 g is not
 MACH_MARGIN = 1.0

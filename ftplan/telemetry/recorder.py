@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ftplan.boundedio import clip, read_bounded
-from ftplan.durability import sync_file
-from ftplan.errors import ConfigError, FtplanError
-from ftplan.fileio import move_aside
+from ftplan.core.boundedio import clip, read_bounded
+from ftplan.core.durability import sync_file
+from ftplan.core.errors import ConfigError, FtplanError
+from ftplan.core.fileio import move_aside
 from ftplan.telemetry.channels import CHANNELS, Channel
 
 MANEUVER_COLUMN = "maneuver_id"

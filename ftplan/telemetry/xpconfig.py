@@ -8,8 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ftplan.config import CONFIG_DIR, build, read_yaml
-from ftplan.errors import ConfigError
+from ftplan.core.errors import ConfigError
+from ftplan.settings import CONFIG_DIR, build, read_yaml
 from ftplan.telemetry.channels import BY_NAME
 from ftplan.telemetry.xpformat import HEADER_BYTES, RECORD, SLOTS_PER_RECORD, UNITS
 from ftplan.telemetry.xpmaps import resolve_map

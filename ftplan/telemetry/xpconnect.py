@@ -7,7 +7,7 @@ also says the version. Problems are one-line FtplanErrors.
 
 from __future__ import annotations
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.telemetry.beacon import find_xplane
 from ftplan.telemetry.xpversion import MapSelector
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import struct
 
-from ftplan import atmosphere as atm
-from ftplan.errors import FtplanError
+from ftplan.core import atmosphere as atm
+from ftplan.core.errors import FtplanError
 
 DATA_HEADER = b"DATA"
 RREF_HEADER = b"RREF"

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ftplan.config import build, value_range
-from ftplan.errors import ConfigError
+from ftplan.core.errors import ConfigError
+from ftplan.settings import build, value_range
 
 # X-Plane label -> (unit the codec knows, multiply by the fuel density?)
 FUEL_FLOW_UNITS: dict[str, tuple[str, bool]] = {

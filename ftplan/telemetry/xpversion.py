@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.telemetry.channels import Frame
 from ftplan.telemetry.xplane import PacketError, XPlaneConfig, xplane_map
 

@@ -22,10 +22,10 @@ from textual.containers import Horizontal
 from textual.css.query import NoMatches
 from textual.widgets import Footer, Static
 
-from ftplan.errors import FtplanError
-from ftplan.lock import sortie_lock
+from ftplan.core.errors import FtplanError
 from ftplan.presentation import card_why
-from ftplan.sortie import SOURCES, Card, Phase, Sortie
+from ftplan.sortie.folder import SOURCES, Card, Phase, Sortie
+from ftplan.sortie.lock import sortie_lock
 from ftplan.tui.card import CardPanel, CardView
 from ftplan.tui.help import ConfirmScreen, HelpScreen
 from ftplan.tui.link import LinkHandling

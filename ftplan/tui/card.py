@@ -13,7 +13,7 @@ from textual.widgets import Static
 
 from ftplan.presentation import Row, Why
 from ftplan.presentation.table import card_table, rows_table, why_renderable
-from ftplan.slot import Card
+from ftplan.sortie.slot import Card
 
 
 @dataclass(frozen=True)

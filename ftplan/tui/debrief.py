@@ -16,10 +16,10 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import Footer, Static
 
-from ftplan.debrief import Debrief
-from ftplan.maneuvers import Maneuver
+from ftplan.maneuvers.card import Maneuver
 from ftplan.presentation import MISSING, Row, flight_rows
 from ftplan.presentation.table import rows_table
+from ftplan.sortie.debrief import Debrief
 from ftplan.telemetry.recorder import GapSummary
 from ftplan.tui.profile import ProfilePlot
 

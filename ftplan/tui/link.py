@@ -11,8 +11,8 @@ from __future__ import annotations
 import contextlib
 from typing import Any
 
-from ftplan.errors import FtplanError
-from ftplan.sortie import Sortie
+from ftplan.core.errors import FtplanError
+from ftplan.sortie.folder import Sortie
 from ftplan.tui.telemetry import LinkView
 
 

@@ -21,9 +21,9 @@ from textual.css.query import NoMatches
 from textual.screen import Screen
 from textual.widgets import Footer, ProgressBar, Static
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.presentation import fit_line, update_line
-from ftplan.sortie import Card, Phase, Sortie
+from ftplan.sortie.folder import Card, Phase, Sortie
 
 
 class StepState(StrEnum):

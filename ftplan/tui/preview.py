@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ftplan.errors import FtplanError
-from ftplan.sortie import Card, Sortie
+from ftplan.core.errors import FtplanError
+from ftplan.sortie.folder import Card, Sortie
 from ftplan.tui.debrief import DebriefView
 
 
@@ -30,7 +30,7 @@ def logged_drops(sortie: Sortie, index: int) -> dict[str, int] | None:
 
 def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) -> DebriefView:
     """The flying half of the debrief, straight from the just-saved telemetry (before update)."""
-    from ftplan.debrief import flight_quality
+    from ftplan.sortie.debrief import flight_quality
     from ftplan.telemetry.recorder import gap_summary, read_telemetry
 
     slot = sortie.slot_for(card.index)
@@ -61,8 +61,8 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) ->
 def completeness_notes(sortie: Sortie, card: Card, tel: Any) -> tuple[str, ...]:
     """What acceptance.py finds incomplete, shown before the director accepts: accepting
     ingests the maneuver marked as partial in its debrief (update --accept-partial)."""
-    from ftplan import acceptance
-    from ftplan.maneuvers import duration_s
+    from ftplan.maneuvers.profile import duration_s
+    from ftplan.sortie import acceptance
 
     flight = sortie.settings.flight
     cleaned = acceptance.clean(tel, sortie.settings.aircraft)

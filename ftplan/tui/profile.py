@@ -15,7 +15,8 @@ import numpy as np
 from rich.text import Text
 from textual.widget import Widget
 
-from ftplan.maneuvers import Maneuver, commanded_g, load_factor_profile, profile_segments
+from ftplan.maneuvers.card import Maneuver
+from ftplan.maneuvers.profile import commanded_g, load_factor_profile, profile_segments
 
 _BRAILLE_BASE = 0x2800
 # Dot bit for (column 0..1, row 0..3) inside one braille cell (Unicode braille patterns).

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ftplan.errors import FtplanError
+from ftplan.core.errors import FtplanError
 from ftplan.tui.debrief import DebriefScreen
 from ftplan.tui.help import ConfirmScreen
 from ftplan.tui.preview import logged_drops, preview_debrief

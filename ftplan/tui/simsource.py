@@ -13,7 +13,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from ftplan.maneuvers import Maneuver
+from ftplan.maneuvers.card import Maneuver
 
 # How much simulated time each idle hold covers before the thread looks for a command again.
 _HOLD_STEP_S = 0.4
@@ -77,7 +77,7 @@ class StandInSource:
 
     def _run(self) -> None:
         from ftplan.sim import XPlaneSender
-        from ftplan.sources.standin import StandInDriver
+        from ftplan.sim.driver import StandInDriver
 
         try:
             standin = self._make()

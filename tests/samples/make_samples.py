@@ -22,8 +22,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent))
 
 from ftplan import cycle  # noqa: E402
-from ftplan.config import load_settings  # noqa: E402
-from ftplan.sortie import Phase, Sortie  # noqa: E402
+from ftplan.settings import load_settings  # noqa: E402
+from ftplan.sortie.folder import Phase, Sortie  # noqa: E402
 from ftplan.sources import StandInSource, make_standin  # noqa: E402
 
 SEED = 7

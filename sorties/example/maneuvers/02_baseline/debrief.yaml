@@ -1,6 +1,6 @@
 index: 2
 kind: baseline
-label: M0.70  +2.0/-1.0 g  0.5/-0.5 g/s
+label: M0.70 2/-1 g 0.5/0.5 g/s
 maneuver:
   mach: 0.7
   gdot_up: 0.5

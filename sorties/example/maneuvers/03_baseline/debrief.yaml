@@ -1,6 +1,6 @@
 index: 3
 kind: baseline
-label: M0.90  +2.0/-1.0 g  0.5/-0.5 g/s
+label: M0.90 2/-1 g 0.5/0.5 g/s
 maneuver:
   mach: 0.9
   gdot_up: 0.5

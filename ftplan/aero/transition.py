@@ -1,0 +1,203 @@
+"""Transition fuel: what it costs to get from where the last maneuver left the aircraft back to
+the reference altitude at the next card's Mach (the "energy" model of the ftplan profile).
+
+The paper prices a transition as k seconds of fuel flow per knot of speed change (Sec. III),
+which calls a same-Mach transition free. On the stand-in a same-Mach transition costs 8-14 lb
+and one after a slow 4 g pull-up 100-600 lb: the aircraft ends the card climbing hard, and
+holding Mach while the climb coasts off is a climb in afterburner. The energy model prices
+
+    f = k_gain  W dE+ / 1e6      energy height to gain (speed up, climb back), ft-lb / 1e6
+      + k_coast W h_c / 1e6      climb coasted off holding Mach, h_c = hdot0^2 / (2 g),
+                                 counted when the next card is not slower (else it is a zoom)
+      + k_settle mdot_level      seconds of level flow at the target Mach to settle
+      + k_shed  W dE- / 1e6      energy height to shed (idle descent and deceleration)
+     [+ k_sink  W max(-hdot0, 0) / 1e6   ftplan profile: the sink to arrest when the next card
+                                 is at the same Mach (|dM| <= 0.02), lb per 1e6 lb ft/s]
+     [+ k_slow  [next card slower]   ftplan profile: lb per deceleration (needs the sink term)]
+
+and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
+the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
+two baseline transitions already give a usable model. Energy height E = h + V^2 / (2 g).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import nnls
+
+from ftplan.core.atmosphere import G0_FPS2, KT_PER_FPS, speed_of_sound_fps
+
+if TYPE_CHECKING:
+    from ftplan.settings import RewardSettings
+
+N_TERMS = 4  # the base model; the sink term makes 5, the deceleration term 6
+# The sink term: a card that ends descending (hdot -60 to -140 ft/s after a 1.5 g/s porpoise
+# on the stand-in) keeps sinking while the pilot pulls out and must climb back at the same
+# Mach, where no acceleration absorbs it: same-Mach transitions flew 9-17 lb against 5-9
+# predicted without it. Before a faster card the climb back is part of the acceleration, before
+# a slower one the kinetic energy pays for it, so it counts only at the same Mach.
+SINK_SAME_MACH = 0.02
+# A typical transition's features (1e6 ft-lb, 1e6 ft-lb, lb/s, 1e6 ft-lb, 1e6 lb ft/s): the
+# scale of the prior's pseudo-rows. Scaling by the data's own feature sizes instead let one
+# transition with a tiny coasted climb and a large residual (M0.5 -> M1.0 after a 2 g card)
+# push k_coast from 4.5 to 40, and the next plan priced a coast off a 500 ft/s climb at 3,400 lb.
+TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0, 2.0, 1.0)
+# The deceleration term: slowing down, the pilot's Mach loop takes the throttle to idle, and
+# the engine then spools back up to the target's level flow; on the stand-in that costs about
+# the same whatever the Mach (1.0 -> 0.8: 8.3 lb, 0.8 -> 0.6: 7.1, 0.6 -> 0.5: 5.9 on seeds
+# 0-7), which seconds of *level* flow at the target cannot say: the settle term fitted to both
+# the decelerations and the 3-lb same-Mach transitions was 2 lb too much for the latter.
+
+
+@dataclass(frozen=True)
+class AircraftState:
+    """Where a leg starts: the last recorded sample of the previous maneuver."""
+
+    mach: float
+    alt_ft: float
+    vtrue_fps: float
+    hdot_fps: float
+    weight_lb: float
+
+    @classmethod
+    def level(cls, mach: float, alt_ft: float, weight_lb: float) -> AircraftState:
+        return cls(mach, alt_ft, mach * float(speed_of_sound_fps(alt_ft)), 0.0, weight_lb)
+
+    @classmethod
+    def from_columns(cls, c: Mapping[str, np.ndarray], zero_fuel_lb: float) -> AircraftState:
+        """The state at the last finite sample; hdot over the last second of samples."""
+        t = np.asarray(c["time_s"], float)
+        h = np.asarray(c["alt_ft"], float)
+        ok = np.isfinite(t) & np.isfinite(h)
+        t, h = t[ok], h[ok]
+        hdot = 0.0
+        if t.size >= 2:
+            k = min(int(np.searchsorted(t, t[-1] - 1.0)), t.size - 2)
+            hdot = float((h[-1] - h[k]) / (t[-1] - t[k])) if t[-1] > t[k] else 0.0
+
+        def last(name: str) -> float:
+            v = np.asarray(c[name], float)
+            v = v[np.isfinite(v)]
+            return float(v[-1]) if v.size else float("nan")
+
+        return cls(
+            mach=last("mach"),
+            alt_ft=last("alt_ft"),
+            vtrue_fps=last("vtrue_fps"),
+            hdot_fps=hdot,
+            weight_lb=zero_fuel_lb + last("fuel_lb"),
+        )
+
+
+def features(
+    start: AircraftState,
+    mach_to: np.ndarray | float,
+    alt_ft: float,
+    level_flow_pps: np.ndarray,
+    sink: bool = False,
+    slow: bool = False,
+) -> np.ndarray:
+    """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
+    with the sink term, (n, 6) with the sink and the deceleration terms."""
+    m1 = np.atleast_1d(np.asarray(mach_to, float))
+    v1 = m1 * float(speed_of_sound_fps(alt_ft))
+    e0 = start.alt_ft + start.vtrue_fps**2 / (2 * G0_FPS2)
+    de = alt_ft + v1**2 / (2 * G0_FPS2) - e0
+    coast = max(start.hdot_fps, 0.0) ** 2 / (2 * G0_FPS2)
+    holds = m1 >= start.mach - 0.02
+    w = start.weight_lb / 1e6
+    cols = [
+        w * np.maximum(de, 0.0),
+        w * np.where(holds, coast, 0.0),
+        np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape),
+        w * np.maximum(-de, 0.0),
+    ]
+    if sink:
+        same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+        cols.append(w * np.where(same, max(-start.hdot_fps, 0.0), 0.0))
+    if slow:
+        cols.append((m1 < start.mach - SINK_SAME_MACH).astype(float))
+    return np.column_stack(cols)
+
+
+@dataclass
+class TransitionFuelModel:
+    """f = features @ k, k >= 0 (see the module docstring); 5 coefficients = with the sink,
+    6 = with the sink and the deceleration."""
+
+    k: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
+    n_fitted: int = 0  # flown transitions behind k
+
+    def fuel_lb(
+        self,
+        start: AircraftState,
+        mach_to: np.ndarray | float,
+        alt_ft: float,
+        level_flow_pps: np.ndarray | float,
+    ) -> np.ndarray:
+        flow = np.asarray(level_flow_pps, float)
+        x = features(start, mach_to, alt_ft, flow, self.sink, self.slow)
+        return x @ np.asarray(self.k, float)
+
+    @property
+    def sink(self) -> bool:
+        return len(self.k) > N_TERMS
+
+    @property
+    def slow(self) -> bool:
+        return len(self.k) == N_TERMS + 2
+
+    def fit(
+        self,
+        x: np.ndarray,
+        fuel_lb: np.ndarray,
+        prior: Sequence[float],
+        prior_weight: float,
+    ) -> TransitionFuelModel:
+        """NNLS of flown fuel on the features, with sqrt(weight) * (k - prior) pseudo-rows.
+
+        Each pseudo-row is scaled by TYPICAL_FEATURES, so the prior weighs like `prior_weight`
+        typical transitions in every coefficient, however little the flown ones say of it."""
+        p = np.asarray(prior, float)
+        x = np.asarray(x, float).reshape(-1, p.size)
+        y = np.asarray(fuel_lb, float).ravel()
+        ok = np.all(np.isfinite(x), axis=1) & np.isfinite(y) & (y >= 0)
+        x, y = x[ok], y[ok]
+        aug = np.sqrt(prior_weight) * np.diag(TYPICAL_FEATURES[: p.size])
+        a = np.vstack([x, aug])
+        b = np.concatenate([y, aug @ p])
+        k, _ = nnls(a, b)
+        self.k = tuple(float(v) for v in k)
+        self.n_fitted = int(y.size)
+        return self
+
+
+# ----------------------------------------------------------------- the paper's model (Sec. III)
+
+
+def kt_per_mach(h_ft: float) -> float:
+    """True-airspeed knots per unit Mach at altitude h (the ISA speed of sound)."""
+    return float(speed_of_sound_fps(h_ft) * KT_PER_FPS)
+
+
+def transition_fuel(
+    mach_from: float,
+    mach_to: np.ndarray | float,
+    flow_pps: np.ndarray | float,
+    kt_per_mach: float,
+    reward: RewardSettings,
+) -> np.ndarray:
+    """f_trans = max(dU, 0) k_accel mdot + |min(dU, 0)| k_decel mdot (Sec. III), in lb, for
+    one or many target Machs: the one home of this formula (search, plan and card).
+
+    dU is the true-airspeed change in knots (kt_per_mach at the reference altitude); k_accel /
+    k_decel are read as seconds of fuel flow per knot (lb per knot per lb/s), so the product is
+    lb.
+    """
+    du = (np.asarray(mach_to, float) - mach_from) * kt_per_mach
+    k = np.where(du > 0, reward.k_accel, reward.k_decel)
+    return np.abs(du) * k * np.asarray(flow_pps, float)

@@ -1,0 +1,287 @@
+"""wIVR acquisition: evaluation grid, weights and exact variance reductions (paper Sec. III, IV-D).
+
+For candidate a with trajectory Z_a, the reduction of the latent posterior variance at grid point
+g from hypothetically conditioning on noisy observations at Z_a is (R&W eq. 2.24, applied to the
+current posterior as the prior):
+
+    dvar_a(g) = s_a(g)^T (S_a + sigma_n^2 I)^-1 s_a(g),
+    S_a = K(Z,Z) - K(Z,X) Ky^-1 K(X,Z),   s_a(g) = K(Z,g) - K(Z,X) Ky^-1 K(X,g).
+
+Batched: with L = chol(Ky), W = L^-1 K(X,G) and V = L^-1 K(X,U) for the union U of all
+candidates' distinct states, S_a = K(Z_a,Z_a) - V_a^T V_a and s_a = K(G,Z_a) - W^T V_a, all BLAS.
+Repeated states are merged exactly: k noisy copies of one state condition the GP like one
+observation with noise sigma_n^2 / k. Different candidates share states (same Mach and pull
+rate -> same steady and pull-up samples), so U is much smaller than the sum of trajectory lengths.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg as sla
+
+from ftplan.belief.cholesky import lower_solve
+from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
+from ftplan.core.errors import ConfigError, NumericalError
+from ftplan.core.threads import one_blas_thread
+
+if TYPE_CHECKING:
+    from ftplan.aero import AeroModels
+    from ftplan.belief.gp import GPBelief
+    from ftplan.belief.kernel import Matern52ARD
+    from ftplan.settings import Settings
+
+
+# States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
+_MERGE_RESOLUTION = 1e-10
+
+
+def evaluation_grid(settings: Settings, models: AeroModels) -> np.ndarray:
+    """The (6 x 13 x 5 = 390, 8) grid of Sec. IV-D: Mach-major, then alpha, then Q.
+
+    Per Mach slice: rho and qbar from the ISA at the reference altitude, de = trim(qbar),
+    P = R = 0; alpha and Q from the configured spans (deg, deg/s) converted to rad, rad/s.
+    """
+    eg = settings.evaluation_grid
+    h = settings.flight.reference_altitude_ft
+    rho = float(density_slugft3(h))
+    rows = []
+    for mach in eg.mach.values():
+        qbar = float(dynamic_pressure_psf(mach, h))
+        de = float(models.trim.de_rad(qbar))
+        for alpha in eg.alpha_deg.values():
+            for q in eg.q_deg_s.values():
+                rows.append((mach, rho, qbar, 0.0, q * DEG, 0.0, alpha * DEG, de))
+    return np.array(rows, dtype=float)
+
+
+def grid_size(settings: Settings) -> int:
+    eg = settings.evaluation_grid
+    return len(eg.mach.values()) * len(eg.alpha_deg.values()) * len(eg.q_deg_s.values())
+
+
+def grid_weights(
+    settings: Settings,
+    grid: np.ndarray | None = None,
+    trajectories: Sequence[np.ndarray] | None = None,
+) -> np.ndarray:
+    """w_i of wIVR, summing to 1: uniform, reachable (needs the grid and the candidates'
+    trajectories), or the configured list (normalised to sum 1)."""
+    n = grid_size(settings)
+    w = settings.evaluation_grid.weights
+    if w == "reachable":
+        if grid is None or trajectories is None:
+            raise ConfigError("evaluation_grid.weights: reachable needs the candidates")
+        return reachable_weights(settings, grid, trajectories)
+    if isinstance(w, str):
+        return np.full(n, 1.0 / n)
+    arr = np.asarray(w, float)
+    where = f"{settings.source or 'settings'}: evaluation_grid.weights"
+    if arr.size != n:
+        raise ConfigError(f"{where}: need {n} weights (one per grid point), got {arr.size}")
+    if np.any(~np.isfinite(arr)) or np.any(arr < 0) or arr.sum() <= 0:
+        raise ConfigError(f"{where}: weights must be finite, non-negative and not all zero")
+    return arr / arr.sum()
+
+
+def reachable_weights(
+    settings: Settings, grid: np.ndarray, trajectories: Sequence[np.ndarray]
+) -> np.ndarray:
+    """Uniform over the grid points some candidate can reach, 0 elsewhere (ftplan, issue 9).
+
+    A point (M, alpha, Q) is reachable if a candidate flown at that Mach has a synthesized
+    state within half a grid step of it in alpha and in Q (so the ~79% of the 390 points that
+    no porpoise of Table II comes near, e.g. alpha <= -8 deg, no longer dominate J_acq and U).
+    """
+    eg = settings.evaluation_grid
+    half_a, half_q = eg.alpha_deg.step * DEG / 2, eg.q_deg_s.step * DEG / 2
+    states = np.vstack([np.atleast_2d(t) for t in trajectories])
+    reach = np.zeros(grid.shape[0], dtype=bool)
+    for mach in np.unique(grid[:, 0]):
+        at = states[np.isclose(states[:, 0], mach, atol=0.02)]
+        rows = np.flatnonzero(np.isclose(grid[:, 0], mach))
+        if at.size == 0:
+            continue
+        d_alpha = np.abs(grid[rows, 6][:, None] - at[None, :, 6]) <= half_a
+        d_q = np.abs(grid[rows, 4][:, None] - at[None, :, 4]) <= half_q
+        reach[rows] = np.any(d_alpha & d_q, axis=1)
+    if not reach.any():
+        raise ConfigError("evaluation_grid.weights: reachable: no candidate reaches the grid")
+    return reach / reach.sum()
+
+
+def weighted_uncertainty(variance: np.ndarray, weights: np.ndarray) -> float:
+    """U = sum_i w_i sigma^2(e_i) over the evaluation grid (facts.md section 1)."""
+    variance = np.asarray(variance, dtype=float)
+    weights = np.asarray(weights, dtype=float)
+    if variance.shape != weights.shape:
+        raise ValueError(f"variance {variance.shape} and weights {weights.shape} differ")
+    return float(weights @ variance)
+
+
+def uncertainty(belief: GPBelief, grid: np.ndarray, weights: np.ndarray) -> float:
+    """U of a belief: its posterior variance on the grid, weighted."""
+    return weighted_uncertainty(belief.predict(grid)[1], weights)
+
+
+def j_acq(dvar: np.ndarray, weights: np.ndarray, var_state: np.ndarray | None = None) -> np.ndarray:
+    """J_acq(a) = sum_i w_i dvar_{a,i} for each candidate row of dvar (A, N_eval).
+
+    In the search tree the variance state var_state (N_eval,) caps each reduction (Sec. III):
+    J_acq(s, a) = sum_i w_i min(dvar_{a,i}, var_{s,i}).
+    """
+    dvar = np.asarray(dvar, float)
+    if var_state is not None:
+        dvar = np.minimum(dvar, var_state)
+    return dvar @ np.asarray(weights, float)
+
+
+def variance_reductions(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> np.ndarray:
+    """Exact dvar (A, N_eval): posterior-variance reduction at each grid point per candidate."""
+    return wivr(belief, trajectories, grid)[0]
+
+
+def wivr(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass."""
+    with one_blas_thread():
+        return _wivr(belief, trajectories, grid)
+
+
+def _wivr(
+    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    kern = belief.kernel
+    chol = belief.cholesky
+    zt = belief.train_scaled
+    zg = belief.scaled(grid)
+    n_eval = zg.shape[0]
+
+    if not trajectories:
+        w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
+        return np.zeros((0, n_eval)), np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0)
+
+    # Union U of distinct states over all candidates (exact merge of repeats, see module doc).
+    scaled = [belief.scaled(np.atleast_2d(t)) for t in trajectories]
+    sizes = np.array([s.shape[0] for s in scaled])
+    if sizes.min() == 0:
+        raise NumericalError("a candidate trajectory has no states")
+    allz = np.vstack(scaled)
+    if not np.all(np.isfinite(allz)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(allz), axis=1))[0])
+        owner_bad = int(np.searchsorted(np.cumsum(sizes), bad, side="right"))
+        raise NumericalError(f"candidate {owner_bad} has non-finite states (check the aero fit)")
+    first, inverse = _distinct_rows(np.round(allz / _MERGE_RESOLUTION))
+    # number the distinct states in order of first appearance: each candidate's own states
+    # are then one run of columns of V (a slice, not a scattered gather, per candidate below)
+    by_appearance = np.argsort(first, kind="stable")
+    relabel = np.empty_like(by_appearance)
+    relabel[by_appearance] = np.arange(by_appearance.size)
+    first, inverse = first[by_appearance], relabel[inverse]
+    zu = allz[first]
+    u = zu.shape[0]
+
+    # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
+    # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
+    wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
+    w, v = wv[:, :n_eval], wv[:, n_eval:]
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
+    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
+    # are states, so a candidate's block is a contiguous row gather.
+    ct = kern(zu, zg)
+    ct -= v.T @ w
+    # Each candidate's distinct states and their multiplicities, in one 1-D unique.
+    owner = np.repeat(np.arange(sizes.size), sizes)
+    pairs, multiplicity = np.unique(owner * u + inverse, return_counts=True)
+    bounds = np.searchsorted(pairs, np.arange(sizes.size + 1) * u)
+    groups = [
+        (pairs[lo:hi] - a * u, multiplicity[lo:hi])
+        for a, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))
+    ]
+    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
+    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
+    # else per candidate.
+    s_all = None
+    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
+        s_all = kern(zu)
+        s_all -= v.T @ v
+
+    noise = belief.noise_variance
+    dvar = np.empty((len(trajectories), n_eval))
+    for a, (idx, counts) in enumerate(groups):
+        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, belief.jitter)
+    np.clip(dvar, 0.0, var_g, out=dvar)
+    return dvar, var_g
+
+
+def _candidate_reduction(
+    kern: Matern52ARD,
+    zu: np.ndarray,
+    v: np.ndarray,
+    ct: np.ndarray,
+    s_all: np.ndarray | None,
+    idx: np.ndarray,
+    counts: np.ndarray,
+    noise: float,
+    jitter: tuple[float, ...],
+) -> np.ndarray:
+    """diag(s_a^T (S_a + sigma_n^2 / counts)^-1 s_a) for one candidate's distinct states idx."""
+    if s_all is not None:
+        s = s_all[np.ix_(idx, idx)]
+    else:
+        va = _columns(v, idx)
+        s = kern(zu[idx]) - va.T @ va
+    s[np.diag_indices_from(s)] += noise / counts
+    lc = _cholesky(s, jitter)
+    t = lower_solve(lc, ct[idx])  # ct[idx] is a fresh copy: solved in its own memory
+    return np.einsum("ij,ij->j", t, t)
+
+
+def _columns(v: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """v[:, idx] for sorted idx: the runs of consecutive indices as slices (a candidate's own
+    states are one run, the states it shares with earlier candidates a few more)."""
+    cuts = np.flatnonzero(np.diff(idx) != 1) + 1
+    if cuts.size == 0:
+        return v[:, idx[0] : idx[-1] + 1]
+    if cuts.size > 8:
+        return v[:, idx]
+    runs = np.split(idx, cuts)
+    return np.hstack([v[:, r[0] : r[-1] + 1] for r in runs])
+
+
+def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, inverse): index of each distinct row's first occurrence, and each row's group.
+
+    A lexsort on the columns then a run-length split: same result as np.unique(axis=0) but
+    several times faster for ~10^4 rows of 8 keys.
+    """
+    order = np.lexsort(keys.T[::-1])
+    srt = keys[order]
+    new = np.empty(order.size, dtype=bool)
+    new[0] = True
+    new[1:] = np.any(srt[1:] != srt[:-1], axis=1)
+    group = np.cumsum(new) - 1
+    inverse = np.empty(order.size, dtype=np.int64)
+    inverse[order] = group
+    first = np.full(int(group[-1]) + 1, order.size, dtype=np.int64)
+    np.minimum.at(first, group, order)
+    return first, inverse
+
+
+def _cholesky(s: np.ndarray, jitter: tuple[float, ...]) -> np.ndarray:
+    for j in jitter:
+        try:
+            return sla.cholesky(
+                s + j * np.eye(s.shape[0]) if j else s, lower=True, check_finite=False
+            )
+        except np.linalg.LinAlgError:
+            continue
+    raise NumericalError(
+        "hypothetical-conditioning covariance is not positive definite even with jitter: "
+        "add a larger value to gp.jitter"
+    )
