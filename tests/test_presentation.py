@@ -18,7 +18,7 @@ from ftplan.cli import app as cli_app
 from ftplan.presentation import MISSING, Row, flight_rows, number, one_line, with_unit
 from ftplan.sortie import Sortie
 from ftplan.tui.app import CockpitApp
-from ftplan.tui.card import CardPanel, card_renderable
+from ftplan.tui.widgets.card import CardPanel, card_renderable
 
 SAMPLES = Path(__file__).parent / "samples"
 CARD_LABELS = ("phase", "Mach", "pull-up", "peak", "push-over", "minimum", "start alt")
@@ -122,7 +122,7 @@ def test_cli_update_and_the_cockpit_debrief_show_the_same_flight_rows(tmp_path):
     sortie = Sortie.load(d)
     card = sortie.read_card(sortie.slots()[0])
     view = preview_debrief(sortie, card, {})
-    from ftplan.tui.debrief import debrief_table
+    from ftplan.tui.screens.debrief import debrief_table
 
     tui_text = _text(debrief_table(view), width=100)
     r = CliRunner().invoke(cli_app, ["update", str(d)])

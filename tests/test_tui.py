@@ -22,13 +22,13 @@ from ftplan.sortie import Phase, Sortie
 from ftplan.telemetry.channels import CHANNEL_NAMES
 from ftplan.telemetry.xplane import encode_frame
 from ftplan.tui.app import CockpitApp
-from ftplan.tui.card import CardPanel
-from ftplan.tui.debrief import DebriefScreen
-from ftplan.tui.help import ConfirmScreen, HelpScreen
-from ftplan.tui.planning import PlanningScreen
-from ftplan.tui.profile import FLOWN_MARK, LimitLine, render_profile
+from ftplan.tui.widgets.card import CardPanel
+from ftplan.tui.screens.debrief import DebriefScreen
+from ftplan.tui.screens.help import ConfirmScreen, HelpScreen
+from ftplan.tui.screens.planning import PlanningScreen
+from ftplan.tui.widgets.profile import FLOWN_MARK, LimitLine, render_profile
 from ftplan.tui.recording import RecordingTap, RecState
-from ftplan.tui.telemetry import LinkView, link_renderable
+from ftplan.tui.widgets.link_strip import LinkView, link_renderable
 
 SAMPLES = Path(__file__).parent / "samples"
 
@@ -249,7 +249,7 @@ def _sample_copy(tmp_path: Path, name: str, dest: str | None = None) -> Path:
 
 
 def _card_text(app: CockpitApp) -> str:
-    from ftplan.tui.card import card_renderable
+    from ftplan.tui.widgets.card import card_renderable
 
     view = app.query_one("#card", CardPanel).view
     assert view is not None
@@ -676,7 +676,7 @@ def test_an_abrupt_exit_while_recording_still_saves(tmp_path, settings):
 def test_live_trace_is_aligned_on_the_pull_up(settings):
     """A pilot who starts 2.0 s after the director pressed r: the live trace is shifted back
     by that lag, so a perfectly flown card lands on the commanded curve."""
-    from ftplan.tui.profile import pull_up_offset
+    from ftplan.tui.widgets.profile import pull_up_offset
 
     m = settings.baseline[1]
     lag = 2.0

@@ -17,8 +17,8 @@ from ftplan.cycle.fit import FitSummary
 from ftplan.presentation import fit_line, update_line
 from ftplan.telemetry.recorder import read_telemetry
 from ftplan.tui.app import CockpitApp
-from ftplan.tui.debrief import DebriefScreen
-from ftplan.tui.planning import PlanningScreen, StepState, StepView
+from ftplan.tui.screens.debrief import DebriefScreen
+from ftplan.tui.screens.planning import PlanningScreen, StepState, StepView
 
 SAMPLES = Path(__file__).parent / "samples"
 

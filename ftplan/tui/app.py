@@ -26,14 +26,14 @@ from ftplan.errors import FtplanError
 from ftplan.lock import sortie_lock
 from ftplan.presentation import card_why
 from ftplan.sortie import SOURCES, Card, Phase, Sortie
-from ftplan.tui.card import CardPanel, CardView
-from ftplan.tui.help import ConfirmScreen, HelpScreen
+from ftplan.tui.widgets.card import CardPanel, CardView
+from ftplan.tui.screens.help import ConfirmScreen, HelpScreen
 from ftplan.tui.link import LinkHandling
-from ftplan.tui.planning import PlanningScreen
-from ftplan.tui.profile import ProfilePlot
+from ftplan.tui.screens.planning import PlanningScreen
+from ftplan.tui.widgets.profile import ProfilePlot
 from ftplan.tui.recording import RecordingPanel, RecordingTap, RecordingView, RecState
 from ftplan.tui.recording_actions import RecordingActions
-from ftplan.tui.telemetry import LinkStrip
+from ftplan.tui.widgets.link_strip import LinkStrip
 
 _TICK_S = 0.1
 

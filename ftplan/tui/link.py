@@ -13,7 +13,7 @@ from typing import Any
 
 from ftplan.errors import FtplanError
 from ftplan.sortie import Sortie
-from ftplan.tui.telemetry import LinkView
+from ftplan.tui.widgets.link_strip import LinkView
 
 
 class LinkHandling:

@@ -10,7 +10,7 @@ from typing import Any
 
 from ftplan.errors import FtplanError
 from ftplan.sortie import Card, Sortie
-from ftplan.tui.debrief import DebriefView
+from ftplan.tui.screens.debrief import DebriefView
 
 
 def logged_drops(sortie: Sortie, index: int) -> dict[str, int] | None:

@@ -10,10 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 from ftplan.errors import FtplanError
-from ftplan.tui.debrief import DebriefScreen
-from ftplan.tui.help import ConfirmScreen
+from ftplan.tui.screens.debrief import DebriefScreen
+from ftplan.tui.screens.help import ConfirmScreen
 from ftplan.tui.preview import logged_drops, preview_debrief
-from ftplan.tui.profile import ProfilePlot
+from ftplan.tui.widgets.profile import ProfilePlot
 from ftplan.tui.recording import RecState
 
 

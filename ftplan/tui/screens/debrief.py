@@ -21,7 +21,7 @@ from ftplan.maneuvers import Maneuver
 from ftplan.presentation import MISSING, Row, flight_rows
 from ftplan.presentation.table import rows_table
 from ftplan.telemetry.recorder import GapSummary
-from ftplan.tui.profile import ProfilePlot
+from ftplan.tui.widgets.profile import ProfilePlot
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""The cockpit's panels, one per screen region: card, link strip, load-factor profile, recording line."""
