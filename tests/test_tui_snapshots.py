@@ -17,6 +17,7 @@ from ftplan.cycle.fit import FitSummary
 from ftplan.presentation import fit_line, update_line
 from ftplan.telemetry.recorder import read_telemetry
 from ftplan.tui.app import CockpitApp
+from ftplan.tui.messages import PlanProgress, StepChanged
 from ftplan.tui.screens.debrief import DebriefScreen
 from ftplan.tui.screens.planning import PlanningScreen, StepState, StepView
 
@@ -78,7 +79,7 @@ def test_recording_with_live_nz(snap_compare, tmp_path, monkeypatch, no_color):
         for row in rows:  # what the listener thread would hand the tap
             app.tap.on_frame(row)
         clock.t += 9.0
-        app._tick()
+        app.main.sample_link()  # what the 10 Hz timer posts
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
@@ -100,6 +101,7 @@ def test_planning_progress(snap_compare, tmp_path):
     app = CockpitApp(_copy("planned", tmp_path), live=False, clock=FrozenClock())
 
     async def run_before(pilot) -> None:
+        await pilot.pause()
         sortie = app.sortie
         slot = sortie.slots()[2]
         deb = sortie.read_debrief(slot)
@@ -107,11 +109,13 @@ def test_planning_progress(snap_compare, tmp_path):
         screen = PlanningScreen(sortie, run=False, clock=app.clock)
         app.push_screen(screen)
         await pilot.pause()
-        screen.set_step(0, StepView("update", StepState.DONE, update_line(deb)))
-        screen.set_step(1, StepView("fit-baseline", StepState.DONE, fit_line(_fit_summary(fit))))
-        screen.set_step(2, StepView("plan", StepState.RUNNING, "policy mcts"))
+        # what the planning thread posts
+        screen.post_message(StepChanged(0, StepView("update", StepState.DONE, update_line(deb))))
+        fitted = fit_line(_fit_summary(fit))
+        screen.post_message(StepChanged(1, StepView("fit-baseline", StepState.DONE, fitted)))
+        screen.post_message(StepChanged(2, StepView("plan", StepState.RUNNING, "policy mcts")))
         budget = sortie.settings.mcts.simulations_per_action * 136
-        screen.set_progress(budget // 2, budget)
+        screen.post_message(PlanProgress(budget // 2, budget))
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(80, 24), run_before=run_before)

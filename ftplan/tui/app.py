@@ -1,10 +1,12 @@
 """The cockpit: a Textual app the test director keeps open beside the simulator for a sortie.
 
-Main screen: link strip, maneuver card, load-factor profile, recording line, footer of keys.
-Stop → debrief screen (accept / discard); accept → update-and-plan screen → next card.
-Nothing here waits on the network or the planner: frames arrive on the listener thread and are
-written to the recording there (RecordingTap); the UI polls at 10 Hz; the planner and the
-stand-in run in threads and hand results back with call_from_thread.
+Main screen (tui/screens/main.py): link strip, maneuver card, load-factor profile, recording
+line, footer of keys. Stop → debrief screen (accept / discard); accept → update-and-plan
+screen → next card. Nothing here waits on the network or the planner: frames arrive on the
+listener thread and are written to the recording there (RecordingTap); one 10 Hz timer samples
+that side and posts a message; the stand-in and the planner run in threads and post their own
+messages (tui/messages.py). The app holds what every screen shares (the sortie, the link, the
+recording) and moves between the screens.
 """
 
 from __future__ import annotations
@@ -14,48 +16,41 @@ import sys
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from textual.app import App, ComposeResult
+from textual.app import App
 from textual.binding import Binding
-from textual.containers import Horizontal
-from textual.css.query import NoMatches
-from textual.widgets import Footer, Static
+from textual.message import Message
+from textual.widgets import Static
 
 from ftplan.errors import FtplanError
 from ftplan.lock import sortie_lock
-from ftplan.presentation import card_why
 from ftplan.sortie import SOURCES, Card, Phase, Sortie
-from ftplan.tui.widgets.card import CardPanel, CardView
+from ftplan.tui.link import CockpitLink, StandInFactory
+from ftplan.tui.preview import logged_drops, preview_debrief
+from ftplan.tui.recording import CardRecording, RecordingTap
+from ftplan.tui.screens.debrief import DebriefChoice, DebriefScreen
 from ftplan.tui.screens.help import ConfirmScreen, HelpScreen
-from ftplan.tui.link import LinkHandling
+from ftplan.tui.screens.main import MainScreen
 from ftplan.tui.screens.planning import PlanningScreen
-from ftplan.tui.widgets.profile import ProfilePlot
-from ftplan.tui.recording import RecordingPanel, RecordingTap, RecordingView, RecState
-from ftplan.tui.recording_actions import RecordingActions
-from ftplan.tui.widgets.link_strip import LinkStrip
+from ftplan.tui.widgets.recording_line import RecState
 
-_TICK_S = 0.1
+if TYPE_CHECKING:
+    from ftplan.telemetry.listener import Listener
 
 
-class CockpitApp(RecordingActions, LinkHandling, App[int]):
+class CockpitApp(App[int]):
     """The cockpit over one sortie folder.
 
-    The recording cycle (record/stop/debrief/accept/discard) is in tui/recording_actions.py,
-    the listener, stand-in and refusal handling in tui/link.py.
-
-    listener: a started ftplan.telemetry.Listener to use (run_cockpit binds it first so a busy
-    port is a one-line error before the screen opens); None → the app starts its own on mount.
-    live=False opens the folder without any listener or stand-in (snapshot tests, read-only
-    inspection). clock: the monotonic clock behind the elapsed-time display.
+    listener: a started Listener to use (see CockpitLink); None → the app starts its own on
+    mount. live=False opens the folder without any listener or stand-in (snapshot tests,
+    read-only inspection). clock: the monotonic clock behind the elapsed-time display.
     """
 
     CSS_PATH = "cockpit.tcss"
     TITLE = "ftplan cockpit"
     ENABLE_COMMAND_PALETTE = False  # every action has its own key; nothing to search for
     BINDINGS = [
-        Binding("r", "record", "record"),
-        Binding("s", "stop", "stop"),
         Binding("question_mark", "help", "help"),
         Binding("q", "quit_cockpit", "quit"),
         Binding("ctrl+q", "quit_cockpit", "quit", show=False, priority=True),
@@ -71,10 +66,10 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
         allow_from: Iterable[str] | None = None,
         speed: float = 1.0,
         *,
-        listener: Any = None,
+        listener: Listener | None = None,
         live: bool = True,
         clock: Callable[[], float] = time.monotonic,
-        standin_factory: Callable[[Sortie], Any] | None = None,
+        standin_factory: StandInFactory | None = None,
         force: bool = False,
     ) -> None:
         super().__init__()
@@ -82,65 +77,58 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
             raise FtplanError(f"unknown source {source!r}: choose xplane or sim")
         self.sortie_dir = Path(sortie_dir)
         self.source = source
-        self.host = host
-        self.port = port
-        self.allow_from = None if allow_from is None else tuple(allow_from)
-        self.speed = float(speed)
-        self.listener = listener
         self.live = live
         self.clock = clock
-        self.standin_factory = standin_factory
         self.force = force
         self.sortie: Sortie | None = None
-        self.card: Card | None = None
         self.tap = RecordingTap()
-        self.rec_state = RecState.IDLE
-        self.rec_started: float | None = None
-        self.rec_elapsed = 0.0
-        self.rec_detail = ""
-        self.last_summary: Any = None
-        self.sim: Any = None  # StandInSource with --source sim
-        self.sim_note = ""
-        self.sim_ready = False  # the stand-in is on the card's start condition
-        self._sim_expect: tuple[int, float] | None = None  # (datagrams sent, deadline)
-        self.link_error = ""
-        self._map_noted = False  # issue 14: the X-Plane map's unconfirmed entries were shown
-        self._drops_at_start: dict[str, int] = {}
-        self._rec: Any = None  # the ManeuverRecording in progress: its link tally is polled
-        self._reopened = False
-        self._own_listener = False
-        self._unsubscribe: Callable[[], None] | None = None
+        self.link = CockpitLink(
+            self.tap,
+            source,
+            host,
+            port,
+            allow_from,
+            float(speed),
+            listener=listener,
+            standin_factory=standin_factory,
+        )
+        self.main = MainScreen()
+        self.recording: CardRecording | None = None  # the card's recording, open or just closed
+        self.debrief_drops: dict[str, int] | None = None  # None: read from the event log
 
-    # ------------------------------------------------------------------ layout
+    def get_default_screen(self) -> MainScreen:
+        return self.main
 
-    def compose(self) -> ComposeResult:
-        yield Static("", id="title", classes="screen-title")
-        yield LinkStrip(id="link")
-        with Horizontal(id="body"):
-            yield CardPanel(id="card")
-            yield ProfilePlot(live_align=True, id="profile")
-        yield RecordingPanel(id="rec")
-        yield Footer()
+    @property
+    def card(self) -> Card | None:
+        """The card on the main screen (None: none to fly, e.g. a plan is due)."""
+        return self.main.card
 
-    def on_mount(self) -> None:
+    def open_sortie(self) -> None:
+        """Load the folder, start the link and show the first card (the main screen's mount)."""
         try:
             self.sortie = Sortie.load(self.sortie_dir)
         except FtplanError as e:
             self.exit(e.exit_code, message=str(e))
             return
-        self.query_one("#rec", RecordingPanel).key_hint = self._rec_hint
-        self.query_one("#title", Static).update(
+        self.main.query_one("#title", Static).update(
             f"ftplan cockpit · sortie {self.sortie.name} · policy {self.sortie.policy} · "
             f"source {self.source}"
         )
         if self.force and self.sortie.phase is Phase.UPDATE:
             self._discard_pending()
         if self.live:
-            self._start_link()
-            self._warn_if_open_to_all()
+            self.link.start(self.sortie, self.post_from_thread)
+            if self.link.sim is not None:
+                self.main.sim_note = "sim: starting"
+            if warning := self.link.open_to_all_warning():
+                self.notify(warning, severity="warning", timeout=15)
         self.load_card()
-        self._tick()
-        self.set_interval(_TICK_S, self._tick)
+
+    def post_from_thread(self, message: Message) -> None:
+        """The stand-in's messages, to the main screen (dropped once the app has closed)."""
+        with contextlib.suppress(RuntimeError):  # the event loop is gone
+            self.main.post_message(message)
 
     # ------------------------------------------------------------------ card
 
@@ -151,53 +139,74 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
 
         phase = self.sortie.phase
         if phase in (Phase.FIT_BASELINE, Phase.PLAN):
-            self.show_card(None, f"{phase.value} is due")
+            self.main.show_card(None, f"{phase.value} is due")
             if self.live:
                 self.run_planning()
             return
         if phase is Phase.DONE:
-            self.show_card(None, "sortie complete: run `ftplan report`")
+            self.main.show_card(None, "sortie complete: run `ftplan report`")
             return
         try:
             card = cycle.next_card(self.sortie)  # at phase update: the card awaiting it
         except FtplanError as e:
-            self.show_card(None, str(e))
+            self.main.show_card(None, str(e))
             return
-        self.show_card(card)
+        self.main.show_card(card)
         if phase is Phase.UPDATE:
             # A recording nobody accepted or discarded yet (the last session ended on the
             # debrief): show it again and let the director decide.
-            self.rec_state = RecState.STOPPED
-            self.rec_detail = f"saved {self._saved_path()}, not yet accepted"
-            self._reopened = True  # its drops were counted by an earlier session's listener
-            self.push_screen(self._debrief_screen(), self._debrief_done)
+            self.main.rec_detail = f"saved {self.saved_path()}, not yet accepted"
+            self.main.rec_state = RecState.STOPPED
+            self.debrief_drops = None  # counted by an earlier session's listener: logged
+            self.open_debrief()
 
-    def show_card(self, card: Card | None, status: str = "") -> None:
-        assert self.sortie is not None
-        self.card = card
+    def saved_path(self) -> str:
+        """The card's telemetry file, relative to the sortie folder."""
+        assert self.sortie is not None and self.card is not None
+        slot = self.sortie.slot_for(self.card.index)
+        return str(slot.telemetry_path.relative_to(self.sortie.path))
+
+    # ------------------------------------------------------------------ debrief, update, plan
+
+    def open_debrief(self) -> None:
+        assert self.sortie is not None and self.card is not None
         s = self.sortie.settings
-        self.query_one("#card", CardPanel).show(
-            CardView(
-                self.sortie.name,
-                self.sortie.policy,
-                card,
-                s.flight.reference_altitude_ft,
-                status,
-                card_why(self.sortie, card) if card is not None else None,
-            )
-        )
-        plot = self.query_one("#profile", ProfilePlot)
-        if card is not None:
-            lim = s.aircraft.load_limits_g
-            plot.set_card(card.maneuver, s.flight, lim.max, lim.min)
-            if self.sim is not None:
-                self.sim.prepare(card.maneuver)
-                self.sim_ready = False
-                self.sim_note = "sim: transitioning"
-        self.rec_state = RecState.IDLE
-        self.refresh_bindings()
+        lim = s.aircraft.load_limits_g
+        drops = self.debrief_drops
+        if drops is None:
+            drops = logged_drops(self.sortie, self.card.index)
+        view = preview_debrief(self.sortie, self.card, drops)
+        self.push_screen(DebriefScreen(view, s.flight, lim.max, lim.min), self._debrief_done)
 
-    # ------------------------------------------------------------------ update and plan
+    def _debrief_done(self, choice: DebriefChoice | None) -> None:
+        if choice == "accept":
+            self.run_planning()
+        elif choice == "discard":  # the debrief screen asked first
+            self._discard()
+
+    def _discard(self) -> None:
+        assert self.sortie is not None and self.card is not None
+        from ftplan import cycle
+
+        try:
+            cycle.discard_recording(self.sortie, self.sortie.slot_for(self.card.index))
+        except FtplanError as e:
+            self.notify(str(e), severity="error", timeout=10)
+        else:
+            self.notify("recording moved aside; fly the card again", timeout=5)
+        self.load_card()  # either the card again, or (if nothing moved) its debrief
+
+    def _discard_pending(self) -> None:
+        """--force: the recorded-but-not-updated maneuver is moved aside to fly it again."""
+        from ftplan import cycle
+
+        assert self.sortie is not None
+        try:
+            moved = cycle.discard_recording(self.sortie, self.sortie.slots()[-1])
+        except FtplanError as e:
+            self.notify(str(e), severity="error", timeout=10)
+            return
+        self.notify(f"--force: the last recording was moved to {moved.parent.name}/", timeout=8)
 
     def run_planning(self) -> None:
         assert self.sortie is not None
@@ -205,48 +214,6 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
 
     def _planning_done(self, card: Card | None) -> None:
         self.load_card()
-
-    # ------------------------------------------------------------------ periodic refresh
-
-    def _tick(self) -> None:
-        with contextlib.suppress(NoMatches):  # shutting down: the panels are already gone
-            self._refresh_panels()
-
-    def _refresh_panels(self) -> None:
-        self._note_map()
-        if self.tap.active and self.listener is not None and self.listener.refused:
-            self._refuse_recording(self.listener.refused)
-        self._stop_after_card()
-        if self.listener is not None:
-            self.listener.drain()  # frames reach us through the tap; keep the queue empty
-        self.query_one("#link", LinkStrip).show(self.link_view())
-        points = self.tap.drain()
-        if points:
-            t, nz = zip(*points, strict=True)
-            self.query_one("#profile", ProfilePlot).add_flown(t, nz)
-        if self.tap.active:
-            self.rec_elapsed = self.clock() - (self.rec_started or self.clock())
-            if self._rec is not None:
-                self._rec.poll_link()  # link state changes -> recording.yaml
-        if self.tap.error and self.rec_state is RecState.RECORDING:
-            self.notify(self.tap.error, severity="error", timeout=10)
-            self.tap.error = None
-        self.query_one("#rec", RecordingPanel).show(
-            RecordingView(
-                self.rec_state,
-                self.rec_elapsed,
-                self.tap.frames if self.rec_state is not RecState.IDLE else 0,
-                self.card.expected_duration_s if self.card is not None else None,
-                self.rec_detail,
-            )
-        )
-
-    def _rec_hint(self, state: RecState) -> str:
-        if state is RecState.RECORDING:
-            return "[s] stop and save" + (" (stops itself at the card's end)" if self.sim else "")
-        if state is RecState.IDLE and self.card is not None:
-            return "[r] start recording"
-        return ""
 
     # ------------------------------------------------------------------ help and quit
 
@@ -258,41 +225,29 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
         if isinstance(self.screen, ConfirmScreen):
             return
         if self.tap.active:
-            self.push_screen(
-                ConfirmScreen("RECORDING in progress.\nStop, save the recording and quit?"),
-                self._quit_confirmed,
-            )
+            question = "RECORDING in progress.\nStop, save the recording and quit?"
+            self.push_screen(ConfirmScreen(question), self._quit_confirmed)
             return
         if isinstance(self.screen, PlanningScreen) and not self.screen.finished:
-            self.push_screen(
-                ConfirmScreen(
-                    "The planner is running. Quit anyway?\n"
-                    "(nothing is lost: the cockpit or `ftplan plan` picks it up next time)"
-                ),
-                self._quit_confirmed,
+            question = (
+                "The planner is running. Quit anyway?\n"
+                "(nothing is lost: the cockpit or `ftplan plan` picks it up next time)"
             )
+            self.push_screen(ConfirmScreen(question), self._quit_confirmed)
             return
         self.exit(0)
 
     def _quit_confirmed(self, yes: bool | None) -> None:
         if yes:
-            self.stop_recording(show_debrief=False, reason="interrupted")
+            self.main.stop_recording(show_debrief=False, reason="interrupted")
             self.exit(0)
 
     def shutdown(self) -> None:
         """Save any open recording and release the link and the stand-in (idempotent)."""
-        if self.tap.stop() and self._rec is not None:
+        if self.tap.stop() and self.recording is not None:
             with contextlib.suppress(FtplanError):
-                self._rec.close("interrupted")
-        if self._unsubscribe is not None:
-            self._unsubscribe()
-            self._unsubscribe = None
-        if self.sim is not None:
-            self.sim.stop()
-            self.sim = None
-        if self._own_listener and self.listener is not None:
-            self.listener.stop()
-            self.listener = None
+                self.recording.rec.close("interrupted")
+        self.link.stop()
 
     def on_unmount(self) -> None:
         self.shutdown()
@@ -331,13 +286,20 @@ def run_cockpit(
             stack.enter_context(sortie_lock(sortie_dir, "fly (cockpit)"))
             sortie = Sortie.load(sortie_dir)
             aircraft = sortie.settings.aircraft
-            link: dict[str, Any] = {}
+            selector, rref_to = None, None
             if source == "xplane":  # issue 14: version map, refusal, RREF
                 from ftplan.telemetry.xpconnect import connect
 
-                link["selector"], link["rref_to"] = connect(xplane, rref, aircraft.name)
+                selector, rref_to = connect(xplane, rref, aircraft.name)
             listener = listener_for(
-                source, host, port, allow_from, aircraft=aircraft, queue_size=1000, **link
+                source,
+                host,
+                port,
+                allow_from,
+                aircraft=aircraft,
+                queue_size=1000,
+                selector=selector,
+                rref_to=rref_to,
             ).start()
         except FtplanError as e:
             print(f"ftplan: {e}", file=sys.stderr)

@@ -6,11 +6,14 @@ the cockpit logged them, and what acceptance.py finds incomplete.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from ftplan.errors import FtplanError
 from ftplan.sortie import Card, Sortie
 from ftplan.tui.screens.debrief import DebriefView
+
+if TYPE_CHECKING:
+    from ftplan.telemetry.recorder import Telemetry
 
 
 def logged_drops(sortie: Sortie, index: int) -> dict[str, int] | None:
@@ -30,6 +33,7 @@ def logged_drops(sortie: Sortie, index: int) -> dict[str, int] | None:
 
 def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) -> DebriefView:
     """The flying half of the debrief, straight from the just-saved telemetry (before update)."""
+    from ftplan.cycle.data import last_fuel_and_mach
     from ftplan.debrief import flight_quality
     from ftplan.telemetry.recorder import gap_summary, read_telemetry
 
@@ -39,9 +43,14 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) ->
     try:
         tel = read_telemetry(slot.telemetry_path)
         cols = {k: tel.columns[k] for k in ("time_s", "nz_g", "mach", "fuel_lb")}
-        q = flight_quality(card.index, card.kind, m, sortie.settings.flight, cols, "", None)
+        # fuel since the previous card's last row, as update will record it (issue 25)
+        prev = last_fuel_and_mach(sortie, before=card.index)
+        fuel_before = None if prev is None else prev[0]
+        q = flight_quality(card.index, card.kind, m, sortie.settings.flight, cols, "", fuel_before)
     except FtplanError as e:
-        return DebriefView(title, m, None, drops=drops, notes=(str(e),))
+        return DebriefView(
+            title, m, None, drops=drops, notes=(str(e),), after_accept=after_accept(sortie, card)
+        )
     t = cols["time_s"]
     lag = q.align_lag_s or 0.0
     flown_t = [float(x - t[0] - lag) for x in t]  # on the card's clock, as the debrief aligned it
@@ -55,10 +64,22 @@ def preview_debrief(sortie: Sortie, card: Card, drops: dict[str, int] | None) ->
         flown_nz=[float(x) for x in cols["nz_g"]],
         path=str(slot.telemetry_path),
         notes=completeness_notes(sortie, card, tel),
+        after_accept=after_accept(sortie, card),
     )
 
 
-def completeness_notes(sortie: Sortie, card: Card, tel: Any) -> tuple[str, ...]:
+def after_accept(sortie: Sortie, card: Card) -> str:
+    """What accepting this card's recording runs (the update-and-plan screen's steps): baseline
+    cards are fixed, so only the last one is followed by fit-baseline and the first plan."""
+    if card.kind != "baseline":
+        return "update the model, then plan the next card"
+    n = sortie.n_baseline
+    if card.index < n:
+        return f"ingest it, then baseline card {card.index + 1}/{n} (fixed: nothing is planned)"
+    return "ingest it, run fit-baseline, then plan the first planned card"
+
+
+def completeness_notes(sortie: Sortie, card: Card, tel: Telemetry) -> tuple[str, ...]:
     """What acceptance.py finds incomplete, shown before the director accepts: accepting
     ingests the maneuver marked as partial in its debrief (update --accept-partial)."""
     from ftplan import acceptance

@@ -1,4 +1,4 @@
-"""Recording control: the thread-safe tap that writes frames, and the panel that shows its state.
+"""Recording: the thread-safe tap that writes frames, and the card's recording in progress.
 
 Frames are written to the recording from the listener's own thread (RecordingTap.on_frame), so
 a busy or stalled UI can never lose data; the UI only drains a small buffer for the live plot.
@@ -10,18 +10,12 @@ import math
 import threading
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import StrEnum
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from rich.text import Text
-from textual.widgets import Static
-
-
-class RecState(StrEnum):
-    IDLE = "idle"
-    RECORDING = "recording"
-    STOPPED = "stopped"
-    FAILED = "failed"
+if TYPE_CHECKING:
+    from ftplan.cycle.recording import ManeuverRecording
+    from ftplan.telemetry.link import LinkState
 
 
 def _frame_time(frame: dict[str, float]) -> float:
@@ -101,63 +95,18 @@ class RecordingTap:
             return out
 
 
-@dataclass(frozen=True)
-class RecordingView:
-    state: RecState
-    elapsed_s: float = 0.0
-    frames: int = 0
-    card_s: float | None = None  # expected duration of the card
-    detail: str = ""  # where it was saved, or what failed
+@dataclass
+class CardRecording:
+    """The card being recorded: the cycle's ManeuverRecording (fed by the tap), when it began on
+    the cockpit's clock, and the link's drop counters then (the debrief shows the difference)."""
 
+    rec: ManeuverRecording
+    index: int
+    started: float
+    drops_at_start: dict[str, int] = field(default_factory=dict)
 
-def _clock(seconds: float) -> str:
-    m, s = divmod(max(seconds, 0.0), 60.0)
-    return f"{int(m):02d}:{s:04.1f}"
-
-
-def recording_renderable(view: RecordingView, keys: Callable[[RecState], str]) -> Text:
-    text = Text(no_wrap=True, overflow="ellipsis")
-    if view.state is RecState.RECORDING:
-        text.append(" ● REC  RECORDING ", style="bold white on red")
-        text.append(f"  {_clock(view.elapsed_s)}", style="bold")
-        if view.card_s is not None:
-            text.append(f" / card {view.card_s:.1f} s")
-        text.append(f"  {view.frames} frames", style="")
-    elif view.state is RecState.STOPPED:
-        text.append(" ■ STOPPED ", style="bold black on yellow")
-        text.append(f"  {_clock(view.elapsed_s)}  {view.frames} frames  ")
-        text.append(view.detail, style="dim")
-    elif view.state is RecState.FAILED:
-        text.append(" ✖ RECORDING FAILED ", style="bold white on red")
-        text.append(f"  {view.detail}")
-    else:
-        text.append(" ○ NOT RECORDING ", style="bold reverse")
-    hint = keys(view.state)
-    if hint:
-        text.append(f"   {hint}", style="italic")
-    return text
-
-
-def _default_keys(state: RecState) -> str:
-    if state is RecState.RECORDING:
-        return "[s] stop"
-    if state is RecState.IDLE:
-        return "[r] start recording"
-    return ""
-
-
-class RecordingPanel(Static):
-    """One line that says, in words and in reverse video, whether data is being recorded."""
-
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
-        super().__init__("", id=id, classes=classes)
-        self.view: RecordingView | None = None  # None until first shown
-        self.key_hint: Callable[[RecState], str] = _default_keys
-        self._shown: tuple[RecordingView, str] | None = None
-
-    def show(self, view: RecordingView) -> None:
-        hint = self.key_hint(view.state)
-        if (view, hint) != self._shown:  # redraw only on change (the app polls at 10 Hz)
-            self.view, self._shown = view, (view, hint)
-            self.set_class(view.state is RecState.RECORDING, "recording")
-            self.update(recording_renderable(view, lambda _state: hint))
+    def drops_since_start(self, link: LinkState | None) -> dict[str, int]:
+        if link is None:
+            return {}
+        since = {k: v - self.drops_at_start.get(k, 0) for k, v in link.drops.items()}
+        return {k: v for k, v in since.items() if v}

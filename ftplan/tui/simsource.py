@@ -11,9 +11,15 @@ from __future__ import annotations
 import queue
 import threading
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING
+
+from textual.message import Message
 
 from ftplan.maneuvers import Maneuver
+from ftplan.tui.messages import StandInFailed, StandInFlown, StandInInfeasible, StandInReady
+
+if TYPE_CHECKING:
+    from ftplan.sim.standin import StandIn
 
 # How much simulated time each idle hold covers before the thread looks for a command again.
 _HOLD_STEP_S = 0.4
@@ -22,27 +28,27 @@ _HOLD_STEP_S = 0.4
 class StandInSource:
     """Owns one StandIn in one thread; the UI talks to it with prepare() / fly() / stop().
 
-    on_event(kind, payload) is called on this thread: kind "ready" (a TransitionResult),
-    "flown" ((FlightResult, datagrams sent so far)), "infeasible" (why the aircraft cannot fly
-    the card) or "error" (a one-line message). Use
-    call_from_thread in it. After a card it sends nothing until resume(): the hold that follows
-    a porpoise climbs back to the start altitude, which is not part of the card's recording.
+    post (the app's thread-safe post_message) gets, from this thread, StandInReady after each
+    transition, StandInFlown after each card, StandInInfeasible when the aircraft cannot fly
+    a card and StandInFailed when the stand-in stops. After a card it sends nothing until
+    resume(): the hold that follows a porpoise climbs back to the start altitude, which is not
+    part of the card's recording.
     """
 
     def __init__(
         self,
-        make_standin: Callable[[], Any],
+        make_standin: Callable[[], StandIn],
         host: str,
         port: int,
         speed: float,
-        on_event: Callable[[str, Any], None],
+        post: Callable[[Message], object],
     ) -> None:
         if not speed > 0:
             raise ValueError(f"speed must be > 0, got {speed}")
         self._make = make_standin
         self._target = (host, port)
         self.speed = speed
-        self._on_event = on_event
+        self._post = post
         self._commands: queue.Queue[tuple[str, Maneuver | None]] = queue.Queue()
         self._stop = threading.Event()
         self._hold = threading.Event()
@@ -72,8 +78,8 @@ class StandInSource:
             self._thread.join(timeout=timeout)
 
     def _on_leg(self, kind: str, payload: object) -> None:
-        if kind == "infeasible":  # the legs themselves are reported by "ready" and "flown"
-            self._on_event(kind, payload)
+        if kind == "infeasible":  # the legs themselves are reported by ready and flown
+            self._post(StandInInfeasible(str(payload)))
 
     def _run(self) -> None:
         from ftplan.sim import XPlaneSender
@@ -82,7 +88,7 @@ class StandInSource:
         try:
             standin = self._make()
         except Exception as e:  # e.g. a JSBSim trim failure: report, do not crash the UI
-            self._on_event("error", f"stand-in failed to start: {e}")
+            self._post(StandInFailed(f"stand-in failed to start: {e}"))
             return
         try:
             with XPlaneSender(*self._target) as sender:
@@ -98,7 +104,8 @@ class StandInSource:
                     assert m is not None
                     if kind == "prepare":
                         standin.realtime = None  # the transition is not recorded: no waiting
-                        self._on_event("ready", driver.transition(m))
+                        ready = driver.transition(m)
+                        self._post(StandInReady(ready.converged, ready.reason))
                     elif kind == "fly":
                         standin.realtime = self.speed
                         self.flying = True
@@ -107,6 +114,6 @@ class StandInSource:
                             result = driver.fly(m)
                         finally:
                             self.flying = False
-                        self._on_event("flown", (result, sender.sent))
+                        self._post(StandInFlown(tuple(result.problems), sender.sent))
         except Exception as e:  # keep the cockpit alive and say what broke
-            self._on_event("error", f"stand-in stopped: {type(e).__name__}: {e}")
+            self._post(StandInFailed(f"stand-in stopped: {type(e).__name__}: {e}"))

@@ -6,8 +6,10 @@ The director accepts (the model is updated and the next card planned) or discard
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Literal
 
 from rich.console import RenderableType
 from textual.app import ComposeResult
@@ -20,8 +22,12 @@ from ftplan.debrief import Debrief
 from ftplan.maneuvers import Maneuver
 from ftplan.presentation import MISSING, Row, flight_rows
 from ftplan.presentation.table import rows_table
+from ftplan.settings import Flight
 from ftplan.telemetry.recorder import GapSummary
+from ftplan.tui.screens.help import ConfirmScreen
 from ftplan.tui.widgets.profile import ProfilePlot
+
+DebriefChoice = Literal["accept", "discard"]
 
 
 @dataclass(frozen=True)
@@ -38,6 +44,7 @@ class DebriefView:
     flown_nz: Sequence[float] = ()
     path: str = ""
     notes: tuple[str, ...] = ()
+    after_accept: str = "update the model, then plan the next card"  # preview.after_accept
 
 
 def drops_row(drops: dict[str, int] | None) -> Row:
@@ -62,16 +69,26 @@ def debrief_table(view: DebriefView) -> RenderableType:
     return rows_table(debrief_rows(view), label_width=12)
 
 
-class DebriefScreen(Screen[str]):
-    """Dismisses with "accept" or "discard" (the app asks before discarding)."""
+def keys_text(view: DebriefView, width: int = 32) -> str:
+    """What a and d do, in words, folded to the side panel's width with a hanging indent:
+    what accepting runs depends on the card (issue 25: planning is not run after a baseline)."""
+    accept = textwrap.wrap(f"a accept: {view.after_accept}", width, subsequent_indent="   ")
+    accept[0] = "[b]a[/b]" + accept[0][1:]
+    return "\n".join(accept) + "\n[b]d[/b] discard: fly the card again\n   (the file is kept aside)"
+
+
+class DebriefScreen(Screen[DebriefChoice]):
+    """Dismisses with "accept", or "discard" once the director has said yes to it."""
 
     BINDINGS = [
-        Binding("a", "choose('accept')", "accept → update"),
-        Binding("d", "choose('discard')", "discard, fly again"),
+        Binding("a", "accept", "accept → update"),
+        Binding("d", "discard", "discard, fly again"),
         Binding("question_mark", "app.help", "help"),
     ]
 
-    def __init__(self, view: DebriefView, flight, g_limit_max: float, g_limit_min: float) -> None:
+    def __init__(
+        self, view: DebriefView, flight: Flight, g_limit_max: float, g_limit_min: float
+    ) -> None:
         super().__init__()
         self.view = view
         self._flight = flight
@@ -82,11 +99,7 @@ class DebriefScreen(Screen[str]):
         with Horizontal(id="debrief-body"):
             with Vertical(id="debrief-side"):
                 yield Static(debrief_table(self.view), id="debrief-table")
-                yield Static(
-                    "[b]a[/b] accept: update the model,\n   then plan the next card\n"
-                    "[b]d[/b] discard: fly the card again\n   (the file is kept aside)",
-                    id="debrief-keys",
-                )
+                yield Static(keys_text(self.view), id="debrief-keys")
             yield ProfilePlot(id="debrief-plot")
         yield Footer()
 
@@ -95,5 +108,16 @@ class DebriefScreen(Screen[str]):
         plot.set_card(self.view.maneuver, self._flight, *self._limits)
         plot.add_flown(self.view.flown_t, self.view.flown_nz)
 
-    def action_choose(self, choice: str) -> None:
-        self.dismiss(choice)
+    def action_accept(self) -> None:
+        self.dismiss("accept")
+
+    def action_discard(self) -> None:
+        question = (
+            "Discard this recording and fly the card again?\n"
+            "(the file is moved aside into discarded/, not deleted)"
+        )
+        self.app.push_screen(ConfirmScreen(question), self._discard_confirmed)
+
+    def _discard_confirmed(self, yes: bool | None) -> None:
+        if yes:
+            self.dismiss("discard")

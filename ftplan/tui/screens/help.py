@@ -20,8 +20,9 @@ is drawn over the commanded profile (• marks), shifted so its pull-up lines up
 command (the legend shows the shift).
 3. Press [b]s[/b] after the trailing steady segment: the recording is saved and the debrief \
 shows commanded vs flown, tracking error, Mach deviation, fuel burned and data quality.
-4. [b]a[/b] accepts it: the model is updated (after the third baseline the baseline fit runs), \
-the planner runs with a progress bar, and the next card appears. [b]d[/b] discards it (the \
+4. [b]a[/b] accepts it and the next card appears. Baseline cards are fixed: after one, \
+nothing is planned; after the last, the baseline fit runs and then the planner, with a \
+progress bar, as after every planned card. [b]d[/b] discards it (the \
 file is moved aside, never deleted) to fly the card again.
 
 [b]Keys[/b]

@@ -1,13 +1,15 @@
 """Update-and-plan screen: update → (fit-baseline) → plan with a progress bar → next card.
 
 The steps run in a daemon thread (the UI never waits on the planner) and report back with
-call_from_thread; which steps run is read from the sortie's phase, so the screen also finishes
-a cycle a previous session left half done (e.g. fit-baseline or plan still due).
+messages (StepChanged, PlanProgress, PlanFinished, PlanFailed); which steps run is read from
+the sortie's phase, so the screen also finishes a cycle a previous session left half done
+(e.g. fit-baseline or plan still due).
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -18,12 +20,15 @@ from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.css.query import NoMatches
+from textual.message import Message
+from textual.reactive import reactive
 from textual.screen import Screen
 from textual.widgets import Footer, ProgressBar, Static
 
 from ftplan.errors import FtplanError
 from ftplan.presentation import fit_line, update_line
 from ftplan.sortie import Card, Phase, Sortie
+from ftplan.tui.messages import PlanFailed, PlanFinished, PlanProgress, StepChanged
 
 
 class StepState(StrEnum):
@@ -69,20 +74,27 @@ def steps_renderable(steps: list[StepView], elapsed: dict[int, float] | None = N
 
 
 class Advance:
-    """Runs the steps the sortie's phase calls for; reports through callbacks (any thread)."""
+    """Runs the steps the sortie's phase calls for, posting StepChanged and PlanProgress
+    (from whichever thread runs it; post is thread-safe)."""
 
     def __init__(
-        self,
-        sortie: Sortie,
-        on_step: Callable[[int, StepView], None],
-        on_progress: Callable[[int, int], None],
+        self, sortie: Sortie, post: Callable[[Message], object], clock: Callable[[], float]
     ) -> None:
         self.sortie = sortie
-        self.on_step = on_step
-        self.on_progress = on_progress
+        self.post = post
+        self.clock = clock
+        self._last_progress = -math.inf
 
     def _step(self, i: int, state: StepState, detail: str = "") -> None:
-        self.on_step(i, StepView(STEP_NAMES[i], state, detail))
+        self.post(StepChanged(i, StepView(STEP_NAMES[i], state, detail)))
+
+    def on_progress(self, done: int, total: int) -> None:
+        # Thousands of callbacks per plan: forward at most ~20 per second, plus the last.
+        now = self.clock()
+        if done < total and now - self._last_progress < 0.05:
+            return
+        self._last_progress = now
+        self.post(PlanProgress(done, total))
 
     def run(self) -> Card | None:
         from ftplan import cycle
@@ -126,118 +138,113 @@ class PlanningScreen(Screen[Card | None]):
         Binding("question_mark", "app.help", "help"),
     ]
 
-    def __init__(self, sortie: Sortie, *, run: bool = True, clock=time.monotonic) -> None:
+    steps: reactive[tuple[StepView, ...]] = reactive(tuple(StepView(n) for n in STEP_NAMES))
+    progress: reactive[tuple[int, int] | None] = reactive(None)  # (done, budget) of the plan
+    finished: reactive[bool] = reactive(False, bindings=True)
+    failed: reactive[str | None] = reactive(None)  # why a step failed, in one line
+    status: reactive[str] = reactive("")
+
+    def __init__(
+        self, sortie: Sortie, *, run: bool = True, clock: Callable[[], float] = time.monotonic
+    ) -> None:
         super().__init__()
         self.sortie = sortie
-        self.steps = [StepView(n) for n in STEP_NAMES]
         self.card: Card | None = None
-        self.finished = False
-        self.failed: str | None = None
         self._run = run
         self._clock = clock
-        self._last_progress = 0.0
         self._started: dict[int, float] = {}  # clock() when each step began running
-        self._lock = threading.Lock()
 
     def compose(self) -> ComposeResult:
         yield Static(
             f"UPDATE AND PLAN  sortie {self.sortie.name}  policy {self.sortie.policy}",
             classes="screen-title",
         )
-        yield Static(steps_renderable(self.steps), id="plan-steps")
+        yield Static(steps_renderable(list(self.steps)), id="plan-steps")
         yield Static("planner simulations / budget", id="plan-progress-label")
         yield ProgressBar(id="plan-progress", show_eta=False)
         yield Static("", id="plan-status")
         yield Footer()
 
     def on_mount(self) -> None:
-        self._show_progress(False)  # until the planner runs (baseline cards need none)
-        self.set_interval(1.0, self._redraw_steps)
+        self.set_interval(1.0, self._redraw_steps)  # a running step's seconds
         if self._run:
             # A daemon thread, not a Textual worker: quitting mid-fit must not wait minutes for
             # it (every sortie write is atomic, so an abandoned step leaves the folder intact).
             self._thread = threading.Thread(target=self._advance, name="ftplan-plan", daemon=True)
             self._thread.start()
 
-    # ---- worker side (another thread): hand everything over with call_from_thread
+    # ---- worker side (another thread): everything goes back as a message
 
-    def _to_ui(self, fn: Callable[..., None], *args: object) -> None:
-        def guarded() -> None:
-            if self.is_mounted:  # the screen may have gone (the director quit mid-plan)
-                fn(*args)
-
-        # RuntimeError: the cockpit has closed, nobody to tell.
-        with contextlib.suppress(RuntimeError, NoMatches):
-            self.app.call_from_thread(guarded)
+    def _post(self, message: Message) -> None:
+        with contextlib.suppress(RuntimeError):  # the cockpit has closed, nobody to tell
+            self.post_message(message)
 
     def _advance(self) -> None:
-        adv = Advance(self.sortie, self._step_from_thread, self._progress_from_thread)
         try:
-            card = adv.run()
+            card = Advance(self.sortie, self._post, self._clock).run()
         except FtplanError as e:
-            self._to_ui(self.fail, str(e))
+            self._post(PlanFailed(str(e)))
             return
         except Exception as e:  # keep the cockpit alive; the message names what broke
-            self._to_ui(self.fail, f"{type(e).__name__}: {e}")
+            self._post(PlanFailed(f"{type(e).__name__}: {e}"))
             return
-        self._to_ui(self.done, card)
-
-    def _step_from_thread(self, i: int, view: StepView) -> None:
-        self._to_ui(self.set_step, i, view)
-
-    def _progress_from_thread(self, done: int, total: int) -> None:
-        # Thousands of callbacks per plan: forward at most ~20 per second, plus the last.
-        now = self._clock()
-        with self._lock:
-            if done < total and now - self._last_progress < 0.05:
-                return
-            self._last_progress = now
-        self._to_ui(self.set_progress, done, total)
+        self._post(PlanFinished(card))
 
     # ---- UI side
 
-    def _show_progress(self, on: bool) -> None:
-        self.query_one("#plan-progress-label", Static).display = on
-        self.query_one("#plan-progress", ProgressBar).display = on
+    def on_step_changed(self, msg: StepChanged) -> None:
+        if msg.view.state is StepState.RUNNING:
+            self._started.setdefault(msg.index, self._clock())
+        steps = list(self.steps)
+        steps[msg.index] = msg.view
+        self.steps = tuple(steps)
+
+    def on_plan_progress(self, msg: PlanProgress) -> None:
+        self.progress = (msg.done, msg.total)
+
+    def on_plan_finished(self, msg: PlanFinished) -> None:
+        self.card = msg.card
+        msg_text = "next card ready" if msg.card is not None else "sortie complete"
+        self.status = f"{msg_text} — press enter to continue"
+        self.finished = True
+
+    def on_plan_failed(self, msg: PlanFailed) -> None:
+        failed = StepState.FAILED
+        self.steps = tuple(
+            replace(s, state=failed) if s.state is StepState.RUNNING else s for s in self.steps
+        )
+        self.failed = msg.message
+        self.status = f"FAILED: {msg.message} — press enter to return (nothing was lost)"
+        self.finished = True
 
     def _redraw_steps(self) -> None:
         now = self._clock()
         elapsed = {i: now - t0 for i, t0 in self._started.items()}
-        self.query_one("#plan-steps", Static).update(steps_renderable(self.steps, elapsed))
+        with contextlib.suppress(NoMatches):
+            text = steps_renderable(list(self.steps), elapsed)
+            self.query_one("#plan-steps", Static).update(text)
 
-    def set_step(self, i: int, view: StepView) -> None:
-        if view.state is StepState.RUNNING:
-            self._started.setdefault(i, self._clock())
-        self.steps[i] = view
-        if i == 2 and view.state is StepState.RUNNING:
-            self._show_progress(True)
+    def watch_steps(self, steps: tuple[StepView, ...]) -> None:
         self._redraw_steps()
+        if steps[2].state is StepState.RUNNING:
+            self._show_progress(True)
 
-    def set_progress(self, done: int, total: int) -> None:
-        self._show_progress(True)
-        bar = self.query_one("#plan-progress", ProgressBar)
-        bar.update(total=max(total, 1), progress=done)
+    def watch_progress(self, progress: tuple[int, int] | None) -> None:
+        self._show_progress(progress is not None)  # baseline cards plan nothing: no bar
+        if progress is None:
+            return
+        done, total = progress
+        self.query_one("#plan-progress", ProgressBar).update(total=max(total, 1), progress=done)
         self.query_one("#plan-progress-label", Static).update(
             f"planner simulations / budget: {done} / {total}"
         )
 
-    def done(self, card: Card | None) -> None:
-        self.card = card
-        self.finished = True
-        msg = "next card ready" if card is not None else "sortie complete"
-        self.query_one("#plan-status", Static).update(f"{msg} — press enter to continue")
-        self.app.refresh_bindings()
+    def watch_status(self, status: str) -> None:
+        self.query_one("#plan-status", Static).update(status)
 
-    def fail(self, message: str) -> None:
-        self.failed = message
-        self.finished = True
-        for i, s in enumerate(self.steps):
-            if s.state is StepState.RUNNING:
-                self.steps[i] = replace(s, state=StepState.FAILED)
-        self._redraw_steps()
-        self.query_one("#plan-status", Static).update(
-            f"FAILED: {message} — press enter to return (nothing was lost)"
-        )
+    def _show_progress(self, on: bool) -> None:
+        self.query_one("#plan-progress-label", Static).display = on
+        self.query_one("#plan-progress", ProgressBar).display = on
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         if action == "finish":

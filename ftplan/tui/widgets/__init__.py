@@ -1,1 +1,2 @@
-"""The cockpit's panels, one per screen region: card, link strip, load-factor profile, recording line."""
+"""The cockpit's panels, one per screen region: card, link strip, load-factor profile and
+recording line."""

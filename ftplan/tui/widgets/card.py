@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from rich.console import Group, RenderableType
 from rich.text import Text
+from textual.reactive import reactive
 from textual.widgets import Static
 
 from ftplan.presentation import Row, Why
@@ -43,12 +44,9 @@ def card_renderable(view: CardView) -> RenderableType:
 
 
 class CardPanel(Static):
-    """The maneuver card; `show(view)` replaces its content."""
+    """The maneuver card, drawn from its `view` (None until the sortie is open)."""
 
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
-        super().__init__("", id=id, classes=classes)
-        self.view: CardView | None = None
+    view: reactive[CardView | None] = reactive(None, init=False)
 
-    def show(self, view: CardView) -> None:
-        self.view = view
-        self.update(card_renderable(view))
+    def watch_view(self, view: CardView | None) -> None:
+        self.update("" if view is None else card_renderable(view))

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 from rich.console import Group, RenderableType
 from rich.text import Text
+from textual.reactive import reactive
 from textual.widgets import Static
 
 from ftplan.presentation import number
@@ -69,13 +70,10 @@ def link_renderable(view: LinkView) -> RenderableType:
 
 
 class LinkStrip(Static):
-    """Two lines: link health and the latest values."""
+    """Two lines: link health and the latest values, drawn from its `view` (a reactive: the
+    10 Hz samples redraw it only when something shown has changed)."""
 
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
-        super().__init__("", id=id, classes=classes)
-        self.view: LinkView | None = None
+    view: reactive[LinkView | None] = reactive(None, init=False)
 
-    def show(self, view: LinkView) -> None:
-        if view != self.view:
-            self.view = view
-            self.update(link_renderable(view))
+    def watch_view(self, view: LinkView | None) -> None:
+        self.update("" if view is None else link_renderable(view))

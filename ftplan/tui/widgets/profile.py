@@ -16,6 +16,7 @@ from rich.text import Text
 from textual.widget import Widget
 
 from ftplan.maneuvers import Maneuver, commanded_g, load_factor_profile, profile_segments
+from ftplan.settings import Flight
 
 _BRAILLE_BASE = 0x2800
 # Dot bit for (column 0..1, row 0..3) inside one braille cell (Unicode braille patterns).
@@ -171,8 +172,11 @@ def render_profile(
     t_tick = 0.0
     while t_tick <= t_end + 1e-9:
         label = f"{t_tick:g}s"
-        col = dot_x(t_tick) // 2
-        if col + len(label) <= plot_w and all(c == " " for c in cells[col : col + len(label) + 1]):
+        col = lo = dot_x(t_tick) // 2
+        if col + len(label) > plot_w:  # a tick near the right edge: its label ends there,
+            col = plot_w - len(label)  # a space after the one before (issue 25: a 15 s
+            lo = col - 1  # card's axis stopped at 10 s)
+        if col >= 0 and all(c == " " for c in cells[max(lo, 0) : col + len(label) + 1]):
             cells[col : col + len(label)] = list(label)
         t_tick += t_step
     axis.append("".join(cells), STYLE_AXIS)
@@ -201,7 +205,9 @@ _ALIGN_FRACTION = 0.3
 _ALIGN_WINDOW_S = (-1.0, 60.0)
 
 
-def pull_up_offset(m: Maneuver, flight, flown_t: Sequence[float], flown_g: Sequence[float]):
+def pull_up_offset(
+    m: Maneuver, flight: Flight, flown_t: Sequence[float], flown_g: Sequence[float]
+) -> float | None:
     """Seconds the flown pull-up lags the commanded one, or None before the pull is seen."""
     threshold = 1.0 + _ALIGN_FRACTION * (m.g_peak - 1.0)
     t_cmd = profile_segments(m, flight).t_pull + (threshold - 1.0) / m.gdot_up
@@ -218,24 +224,20 @@ class ProfilePlot(Widget):
     at a glance while recording; off for data that is already aligned (the debrief).
     """
 
-    DEFAULT_CSS = """
-    ProfilePlot { height: 1fr; min-height: 8; }
-    """
-
     def __init__(
         self, *, live_align: bool = False, id: str | None = None, classes: str | None = None
     ) -> None:
         super().__init__(id=id, classes=classes)
         self.live_align = live_align
         self._maneuver: Maneuver | None = None
-        self._flight = None
+        self._flight: Flight | None = None
         self._t_cmd = np.zeros(0)
         self._g_cmd = np.zeros(0)
         self._limits: list[LimitLine] = []
         self._flown_t: list[float] = []
         self._flown_g: list[float] = []
 
-    def set_card(self, m: Maneuver, flight, g_limit_max: float, g_limit_min: float) -> None:
+    def set_card(self, m: Maneuver, flight: Flight, g_limit_max: float, g_limit_min: float) -> None:
         """Show maneuver m (commanded profile from `flight` settings) against the limits."""
         # The profile's break points plus its 5 Hz samples: corners are exact, not sampled.
         self._maneuver, self._flight = m, flight
@@ -270,7 +272,7 @@ class ProfilePlot(Widget):
     @property
     def offset_s(self) -> float | None:
         """The live alignment shift in use (None: not aligning, or no pull-up seen yet)."""
-        if not self.live_align or self._maneuver is None:
+        if not self.live_align or self._maneuver is None or self._flight is None:
             return None
         return pull_up_offset(self._maneuver, self._flight, self._flown_t, self._flown_g)
 
