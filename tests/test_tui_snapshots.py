@@ -12,6 +12,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from tui_support import StandInStub, rewind_to_recorded
 
 from ftplan.cycle.fit import FitSummary
 from ftplan.presentation import fit_line, update_line
@@ -83,6 +84,36 @@ def test_recording_with_live_nz(snap_compare, tmp_path, monkeypatch, no_color):
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+
+
+def test_recording_on_the_standin_100x30(snap_compare, tmp_path):
+    """Issue 25: with the stand-in the recording line's hint is whole at 100 columns."""
+    clock = FrozenClock()
+    app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=clock)
+    tel = read_telemetry(SAMPLES / "recorded" / "maneuvers" / "01_baseline" / "telemetry.csv")
+    rows = [{k: float(tel.columns[k][i]) for k in tel.columns} for i in range(45)]
+
+    async def run_before(pilot) -> None:
+        await pilot.pause()
+        app.link.sim = StandInStub()  # as --source sim would have it, without JSBSim
+        app.main.sim_ready = True
+        await pilot.press("r")
+        for row in rows:
+            app.tap.on_frame(row)
+        clock.t += 9.0
+        app.main.sample_link()
+        await pilot.pause()
+
+    assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+    app.link.sim = None
+
+
+def test_debrief_of_the_second_baseline_100x30(snap_compare, tmp_path):
+    """Issue 25: card 2's debrief shows the fuel since card 1 and that nothing is planned."""
+    d = _copy("planned", tmp_path)
+    rewind_to_recorded(d, 2)
+    app = CockpitApp(d, live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(100, 30))
 
 
 def test_debrief_of_a_recorded_baseline(snap_compare, tmp_path):

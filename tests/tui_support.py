@@ -57,8 +57,11 @@ async def until(pilot: Pilot, cond: Callable[[], bool], timeout: float = 20.0) -
 
 
 def lines(widget: Widget) -> list[str]:
-    """What the widget shows on screen, line by line (after layout, cropped to its size)."""
-    return [widget.render_line(y).text.rstrip() for y in range(widget.size.height)]
+    """What the widget's region of its screen shows, line by line (children included, as
+    composited on screen)."""
+    strips = widget.screen._compositor.render_strips()
+    r = widget.content_region
+    return [strips[y].text[r.x : r.right].rstrip() for y in range(r.y, r.bottom)]
 
 
 def card_text(app: CockpitApp) -> str:
@@ -153,3 +156,17 @@ async def record(pilot: Pilot, app: CockpitApp, settings: Settings, n: int) -> N
     assert app.tap.active
     send_card_frames(app, settings, n)
     await until(pilot, lambda: app.tap.frames == n)
+
+
+class StandInStub:
+    """What the cockpit asks of the stand-in, without JSBSim (nothing is flown)."""
+
+    flying = False
+
+    def prepare(self, m: Maneuver) -> None: ...
+
+    def fly(self, m: Maneuver) -> None: ...
+
+    def resume(self) -> None: ...
+
+    def stop(self, timeout: float = 5.0) -> None: ...

@@ -69,10 +69,13 @@ def debrief_table(view: DebriefView) -> RenderableType:
     return rows_table(debrief_rows(view), label_width=12)
 
 
-def keys_text(view: DebriefView, width: int = 32) -> str:
-    """What a and d do, in words, folded to the side panel's width with a hanging indent:
+def keys_text(view: DebriefView, width: int = 31) -> str:
+    """What a and d do, in words, folded to the side panel's width (34 less padding and its
+    border) with a hanging indent:
     what accepting runs depends on the card (issue 25: planning is not run after a baseline)."""
-    accept = textwrap.wrap(f"a accept: {view.after_accept}", width, subsequent_indent="   ")
+    accept = textwrap.wrap(
+        f"a accept: {view.after_accept}", width, subsequent_indent="   ", break_on_hyphens=False
+    )
     accept[0] = "[b]a[/b]" + accept[0][1:]
     return "\n".join(accept) + "\n[b]d[/b] discard: fly the card again\n   (the file is kept aside)"
 
