@@ -12,13 +12,15 @@ import shutil
 from pathlib import Path
 
 import pytest
+from tui_support import StandInStub, rewind_to_recorded
 
-from ftplan.cycle.fit import FitSummary
 from ftplan.presentation import fit_line, update_line
+from ftplan.sortie.fitrecord import FitSummary
 from ftplan.telemetry.recorder import read_telemetry
 from ftplan.tui.app import CockpitApp
-from ftplan.tui.debrief import DebriefScreen
-from ftplan.tui.planning import PlanningScreen, StepState, StepView
+from ftplan.tui.messages import PlanProgress, StepChanged
+from ftplan.tui.screens.debrief import DebriefScreen
+from ftplan.tui.screens.planning import PlanningScreen, StepState, StepView
 
 SAMPLES = Path(__file__).parent / "samples"
 
@@ -78,10 +80,40 @@ def test_recording_with_live_nz(snap_compare, tmp_path, monkeypatch, no_color):
         for row in rows:  # what the listener thread would hand the tap
             app.tap.on_frame(row)
         clock.t += 9.0
-        app._tick()
+        app.main.sample_link()  # what the 10 Hz timer posts
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+
+
+def test_recording_on_the_standin_100x30(snap_compare, tmp_path):
+    """Issue 25: with the stand-in the recording line's hint is whole at 100 columns."""
+    clock = FrozenClock()
+    app = CockpitApp(_copy("fresh", tmp_path), live=False, clock=clock)
+    tel = read_telemetry(SAMPLES / "recorded" / "maneuvers" / "01_baseline" / "telemetry.csv")
+    rows = [{k: float(tel.columns[k][i]) for k in tel.columns} for i in range(45)]
+
+    async def run_before(pilot) -> None:
+        await pilot.pause()
+        app.link.sim = StandInStub()  # as --source sim would have it, without JSBSim
+        app.main.sim_ready = True
+        await pilot.press("r")
+        for row in rows:
+            app.tap.on_frame(row)
+        clock.t += 9.0
+        app.main.sample_link()
+        await pilot.pause()
+
+    assert snap_compare(app, terminal_size=(100, 30), run_before=run_before)
+    app.link.sim = None
+
+
+def test_debrief_of_the_second_baseline_100x30(snap_compare, tmp_path):
+    """Issue 25: card 2's debrief shows the fuel since card 1 and that nothing is planned."""
+    d = _copy("planned", tmp_path)
+    rewind_to_recorded(d, 2)
+    app = CockpitApp(d, live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(100, 30))
 
 
 def test_debrief_of_a_recorded_baseline(snap_compare, tmp_path):
@@ -100,6 +132,7 @@ def test_planning_progress(snap_compare, tmp_path):
     app = CockpitApp(_copy("planned", tmp_path), live=False, clock=FrozenClock())
 
     async def run_before(pilot) -> None:
+        await pilot.pause()
         sortie = app.sortie
         slot = sortie.slots()[2]
         deb = sortie.read_debrief(slot)
@@ -107,11 +140,13 @@ def test_planning_progress(snap_compare, tmp_path):
         screen = PlanningScreen(sortie, run=False, clock=app.clock)
         app.push_screen(screen)
         await pilot.pause()
-        screen.set_step(0, StepView("update", StepState.DONE, update_line(deb)))
-        screen.set_step(1, StepView("fit-baseline", StepState.DONE, fit_line(_fit_summary(fit))))
-        screen.set_step(2, StepView("plan", StepState.RUNNING, "policy mcts"))
+        # what the planning thread posts
+        screen.post_message(StepChanged(0, StepView("update", StepState.DONE, update_line(deb))))
+        fitted = fit_line(_fit_summary(fit))
+        screen.post_message(StepChanged(1, StepView("fit-baseline", StepState.DONE, fitted)))
+        screen.post_message(StepChanged(2, StepView("plan", StepState.RUNNING, "policy mcts")))
         budget = sortie.settings.mcts.simulations_per_action * 136
-        screen.set_progress(budget // 2, budget)
+        screen.post_message(PlanProgress(budget // 2, budget))
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(80, 24), run_before=run_before)
