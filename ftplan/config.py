@@ -17,9 +17,11 @@ from ftplan.errors import ConfigError
 from ftplan.limits import check_settings_limits
 from ftplan.settings import (
     BASE_PROFILE,
+    GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
     GP_SCALINGS,
+    GP_TRENDS,
     LENGTH_SCALE_PRIORS,
     MEAN_FITS,
     ActionSpace,
@@ -53,7 +55,9 @@ __all__ = [  # the settings types and the builder, re-exported: `from ftplan.con
     "DEFAULT_PROFILE",
     "GP_OPTIMIZERS",
     "GP_REFITS",
+    "GP_NOISE_MODELS",
     "GP_SCALINGS",
+    "GP_TRENDS",
     "LENGTH_SCALE_PRIORS",
     "MEAN_FITS",
     "PROFILE_DIR",
@@ -275,6 +279,8 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("refit", GP_REFITS),
         ("length_scale_prior", LENGTH_SCALE_PRIORS),
         ("mean", MEAN_FITS),
+        ("trend", GP_TRENDS),
+        ("noise_model", GP_NOISE_MODELS),
     ):
         if getattr(s.gp, key) not in allowed:
             raise ConfigError(f"{file}: gp.{key}: one of {', '.join(allowed)}")

@@ -83,6 +83,8 @@ GP_OPTIMIZERS = ("nelder-mead", "map-lbfgsb")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 MEAN_FITS = ("prior", "ridge")
+GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
+GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 
 
 @dataclass(frozen=True)
@@ -124,6 +126,18 @@ class GPSettings:
     refit_growth: float = field(default=0.0, metadata=value_range(0.0, 10.0))
     mean: str = "prior"
     mean_ridge: float = field(default=1.0, metadata=value_range(0.0, None, open_lo=True))
+    # ftplan (issue 22): explicit-basis trend integrated out as a kernel term (belief/trend.py):
+    # none | trim (d_alpha, d_de, qhat from each maneuver's trim) | trim_mach (also x (M - 0.7))
+    trend: str = "none"
+    # prior sd of the trend coefficients (alpha per rad, de per rad, qhat; the Mach terms the
+    # same per unit Mach): B = diag(sd^2), vague against plausible values (|Cm_a| < 1.5/rad)
+    trend_prior_sd: tuple[float, float, float] = (3.0, 3.0, 50.0)
+    trend_trim_seconds: float = field(default=1.0, metadata=value_range(0.0, 60.0))
+    # observation noise: constant sigma_n^2, or sigma_n^2 (qbar_ref / qbar)^2 (belief/noise.py)
+    noise_model: str = "constant"
+    noise_qbar_ref_psf: float = field(default=300.0, metadata=value_range(0.0, None, open_lo=True))
+    # hold a fitted sigma_n^2 at or above the trend's own (weighted) residual variance
+    noise_floor_from_trend: bool = False
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,14 @@ fitted on the others and predict the held-out time history from its states:
 * the GP: `GPBelief.fit` on the other maneuvers (hyperparameters refitted, nothing from the
   held-out event), predictive variance = latent variance + sigma_n^2;
 * the classic equation-error baseline: ordinary least squares of Cm on [1, the 8 states],
-  predictive variance s^2 (1 + x0^T (A^T A)^+ x0) with s^2 the residual variance.
+  predictive variance s^2 (1 + x0^T (A^T A)^+ x0) with s^2 the residual variance;
+* two more baselines (ftplan/baselines.py): least squares on the trim-referenced features,
+  and Cm = 0.
+
+The trims (each maneuver's first second of states, belief/trend.py) are inputs known before a
+maneuver is flown, so the held-out event's own trim is used; its Cm never is. The GP is trained
+on every gp.train_stride-th sample of the other events (as fit-baseline) and predicts all
+samples of the held-out one.
 
 Scores per held-out event: RMSE, the share of samples within 2 predictive sigma (coverage),
 and NLPD = mean(log(2 pi sigma^2)/2 + (y - mu)^2 / (2 sigma^2)).
@@ -21,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ftplan.baselines import TrimLinearModel, trim_basis, trim_table, zero_model
 from ftplan.belief.gp import GPBelief
 from ftplan.config import Settings
 from ftplan.errors import SortieError
@@ -91,6 +99,9 @@ class EventValidation:
     gp_var: np.ndarray = field(repr=False)
     linear_mean: np.ndarray = field(repr=False)
     noise_variance: float = 0.0
+    trim_linear: Scores | None = None
+    zero: Scores | None = None
+    trim_linear_mean: np.ndarray | None = field(default=None, repr=False)
 
     def row(self) -> dict[str, float | int | str]:
         return {
@@ -100,7 +111,15 @@ class EventValidation:
             "linear_coverage_2sigma": self.linear.coverage_2sigma,
             "gp_nlpd": self.gp.nlpd, "linear_nlpd": self.linear.nlpd,
             "gp_noise_variance": self.noise_variance,
+            **_extra_scores("trim_linear", self.trim_linear), **_extra_scores("zero", self.zero),
         }  # fmt: skip
+
+
+def _extra_scores(name: str, s: Scores | None) -> dict[str, float]:
+    if s is None:
+        return {}
+    return {f"{name}_rmse": s.rmse, f"{name}_coverage_2sigma": s.coverage_2sigma,
+            f"{name}_nlpd": s.nlpd}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -115,6 +134,12 @@ class Validation:
             "method": "leave-one-event-out",
             "events": rows,
             "gp_better_rmse": sum(1 for e in self.events if e.gp.rmse < e.linear.rmse),
+            "gp_better_rmse_than_zero": sum(
+                1 for e in self.events if e.zero is not None and e.gp.rmse < e.zero.rmse
+            ),
+            "gp_not_worse_rmse_than_trim_linear": sum(
+                1 for e in self.events if e.trim_linear and e.gp.rmse <= e.trim_linear.rmse
+            ),
             "gp_min_coverage_2sigma": min(e.gp.coverage_2sigma for e in self.events),
         }
 
@@ -154,15 +179,20 @@ def leave_one_event_out(sortie: Sortie, settings: Settings | None = None) -> Val
     if len(data) < 2:
         raise SortieError(f"{sortie.path}: leave-one-event-out needs 2+ recorded maneuvers")
     results = []
+    trims = trim_table([d[3] for d in data], [d[2] for d in data], settings)
+    stride = settings.gp.train_stride
     for k, (index, label, t, x, y) in enumerate(data):
-        xt = np.vstack([d[3] for j, d in enumerate(data) if j != k])
-        yt = np.concatenate([d[4] for j, d in enumerate(data) if j != k])
-        gp = GPBelief.fit(xt, yt, settings)
+        xt = np.vstack([d[3][::stride] for j, d in enumerate(data) if j != k])
+        yt = np.concatenate([d[4][::stride] for j, d in enumerate(data) if j != k])
+        gp = GPBelief.fit(xt, yt, settings, trims=trims)
         with one_blas_thread():
             mu, var = gp.predict(x)
-        var_y = var + gp.noise_variance
+        var_y = var + gp.noise_at(x)
         lin = LinearModel.fit(xt, yt)
         lmu, lvar = lin.predict(x)
+        tlin = TrimLinearModel.fit(trim_basis(settings, trims), xt, yt)
+        tmu, tvar = tlin.predict(x)
+        zmu, zvar = zero_model(yt, len(y))
         results.append(
             EventValidation(
                 index,
@@ -176,6 +206,9 @@ def leave_one_event_out(sortie: Sortie, settings: Settings | None = None) -> Val
                 var_y,
                 lmu,
                 gp.noise_variance,
+                scores(y, tmu, tvar),
+                scores(y, zmu, zvar),
+                tmu,
             )  # fmt: skip
         )
     return Validation(str(sortie.path), tuple(results))

@@ -11,6 +11,8 @@ For Matern-5/2 with r^2 = sum_d (dz_d / l_d)^2 and k = s2 (1 + sqrt5 r + 5/3 r^2
 dk/dz_d = -(5/3) s2 (1 + sqrt5 r) e^(-sqrt5 r) dz_d / l_d^2 (0 at r = 0), and the prior variance
 of the derivative is d2k/dz_d dz'_d at r = 0 = (5/3) s2 / l_d^2. The kernel is twice
 differentiable, so both are exact; the prior mean is differentiated analytically as well.
+With a trend kernel term h(x)^T B h(x') (belief/trend.py) its slope is added to b_d and
+dh^T B dh to the prior variance: the trend's coefficients and the GP in one posterior.
 Everything is returned in physical units of the state (per rad, per rad/s, ...).
 """
 
@@ -24,6 +26,7 @@ import scipy.linalg as sla
 
 from ftplan.belief import STATE_NAMES
 from ftplan.belief.mean import MorelliMean
+from ftplan.belief.trend import TrendKernel
 from ftplan.errors import NumericalError
 
 if TYPE_CHECKING:
@@ -93,7 +96,10 @@ def _kernel_gradient(belief: GPBelief, zs: np.ndarray, dims: list[int]) -> np.nd
     diff = zs[None, :, :] - belief.train_scaled[:, None, :]  # (n, m, D)
     r = np.sqrt(np.einsum("nmd,nmd->nm", diff / ls, diff / ls))
     g = -(5.0 / 3.0) * kern.signal_variance * (1.0 + _SQRT5 * r) * np.exp(-_SQRT5 * r)
-    return np.stack([g * diff[:, :, d] / ls[d] ** 2 for d in dims])
+    b = np.stack([g * diff[:, :, d] / ls[d] ** 2 for d in dims])
+    if isinstance(kern, TrendKernel):  # + d/dz h(x)^T B h(X_i) (belief/trend.py)
+        b += np.stack([kern.gradient_cross(zs, belief.train_scaled, d) for d in dims])
+    return b
 
 
 def posterior_gradient(
@@ -113,6 +119,7 @@ def posterior_gradient(
     alpha = sla.cho_solve((chol, True), belief.y - belief.mean(belief.x), check_finite=False)
     span = belief.scaling.span[idx]
     prior = (5.0 / 3.0) * belief.kernel.signal_variance / belief.kernel.length_scales[idx] ** 2
+    trend = belief.kernel if isinstance(belief.kernel, TrendKernel) else None
     mean = mean_gradient(belief.mean, xs)[:, idx]
     var = np.empty_like(mean)
     for lo in range(0, xs.shape[0], _BLOCK):  # bound the (n, block, 8) difference cube
@@ -124,5 +131,9 @@ def posterior_gradient(
             chol, b.transpose(1, 0, 2).reshape(n, k * m), lower=True, check_finite=False
         )
         explained = np.einsum("ij,ij->j", v, v).reshape(k, m).T  # (m, k)
-        var[sl] = np.maximum(prior[None, :] - explained, 0.0) / span**2
+        pri = np.broadcast_to(prior[None, :], explained.shape).copy()
+        if trend is not None:  # the trend's own prior variance of the slope
+            zs = belief.scaled(xs[sl])
+            pri += np.column_stack([trend.gradient_prior(zs, d) for d in idx])
+        var[sl] = np.maximum(pri - explained, 0.0) / span**2
     return mean, var

@@ -50,16 +50,30 @@ def fit_subset(n: int, max_points: int) -> np.ndarray:
 
 
 def fit_hyperparameters(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray,
+    resid: np.ndarray,
+    gp: GPSettings,
+    start: GPBelief | None,
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
-    """(length scales, signal variance, noise variance, fit report) by gp.optimizer."""
+    """(length scales, signal variance, noise variance, fit report) by gp.optimizer.
+
+    extra: a fixed covariance added to the Matern part (the integrated-out trend,
+    belief/trend.py); noise_scale: sigma^2 = sigma_n^2 noise_scale per point (belief/noise.py).
+    """
     if gp.optimizer == "nelder-mead":
-        return _fit_nelder_mead(z, resid, gp, start)
-    return _fit_map(z, resid, gp, start)
+        return _fit_nelder_mead(z, resid, gp, start, extra, noise_scale)
+    return _fit_map(z, resid, gp, start, extra, noise_scale)
 
 
 def _fit_nelder_mead(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray,
+    resid: np.ndarray,
+    gp: GPSettings,
+    start: GPBelief | None,
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """The paper's fit: Nelder-Mead on log length scales (and log signal variance, see the
     module doc), sigma_n^2 held. Warm-started from `start` when given."""
@@ -91,6 +105,10 @@ def _fit_nelder_mead(
         ls = np.exp(theta[:d])
         s2 = float(np.exp(theta[d])) if gp.optimize_signal_variance else s2_fixed
         k = Matern52ARD(ls, s2)(z)
+        if extra is not None:
+            k += extra
+        if noise_scale is not None:  # sigma_n^2 (scale - 1) on top of the sigma_n^2 I below
+            k[np.diag_indices_from(k)] += noise(theta) * (noise_scale - 1.0)
         try:
             chol, _ = cholesky_with_jitter(k, noise(theta), gp.jitter)
         except NumericalError:
@@ -114,7 +132,12 @@ def _fit_nelder_mead(
 
 
 def _fit_map(
-    z: np.ndarray, resid: np.ndarray, gp: GPSettings, start: GPBelief | None
+    z: np.ndarray,
+    resid: np.ndarray,
+    gp: GPSettings,
+    start: GPBelief | None,
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """MAP by L-BFGS-B with analytic gradients (belief/hyper.py). A cold fit starts at the
     length-scale prior's mode (or gp.initial_length_scale), s2 = var(resid) and sigma_n^2 =
@@ -160,6 +183,8 @@ def _fit_map(
             restarts=restarts,
             jitter=gp.jitter,
             max_iterations=max_iterations,
+            extra=extra,
+            noise_scale=noise_scale,
         )
     h = res.hyper
     report = {

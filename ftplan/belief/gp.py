@@ -22,7 +22,15 @@ from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
+from ftplan.belief.noise import (
+    QbarNoise,
+    noise_from_settings,
+    trend_residual_variance,
+    with_floor,
+)
 from ftplan.belief.scaling import InputScaling
+from ftplan.belief.trend import TrendKernel, TrimTable, trend_from_settings
+from ftplan.belief.trendstore import extra_arrays, kernel_from_arrays
 from ftplan.durability import sync_file
 from ftplan.errors import FtplanError, NumericalError
 
@@ -48,11 +56,12 @@ class GPBelief:
         x: np.ndarray,
         y: np.ndarray,
         *,
-        kernel: Matern52ARD,
+        kernel: Matern52ARD | TrendKernel,
         mean: MorelliMean,
         noise_variance: float,
         scaling: InputScaling | None = None,
         jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6),
+        noise_model: QbarNoise | None = None,
     ) -> None:
         x = np.atleast_2d(np.asarray(x, float))
         y = np.asarray(y, float).ravel()
@@ -65,6 +74,7 @@ class GPBelief:
         self.kernel = kernel
         self.mean = mean
         self.noise_variance = float(noise_variance)
+        self.noise_model = noise_model  # None: sigma_n^2 everywhere (belief/noise.py)
         self.scaling = scaling if scaling is not None else InputScaling.from_data(x)
         self.jitter = tuple(jitter)
         self.fit_report: dict[str, float | int | bool] = {}  # filled by fit()
@@ -95,34 +105,49 @@ class GPBelief:
 
     @classmethod
     def fit(
-        cls, x: np.ndarray, y: np.ndarray, settings: Settings, start: GPBelief | None = None
+        cls,
+        x: np.ndarray,
+        y: np.ndarray,
+        settings: Settings,
+        start: GPBelief | None = None,
+        trims: TrimTable | None = None,
     ) -> GPBelief:
         """Fit hyperparameters to (X, y) by the configured optimizer (gp.optimizer).
 
         Without `start` (fit-baseline) the input scaling is fixed here (gp.scaling) and the mean
         chosen (gp.mean); with `start` (a refit after an update) its scaling and mean are kept and
-        its hyperparameters are the warm start.
+        its hyperparameters are the warm start. gp.trend needs `trims` (each maneuver's trim,
+        belief/trend.py) on a cold fit; a refit keeps the start's trend and noise model.
         """
         gp = settings.gp
         x = np.atleast_2d(np.asarray(x, float))
         y = np.asarray(y, float).ravel()
         if start is not None:
-            mean, scaling = start.mean, start.scaling
+            mean, scaling, noise = start.mean, start.scaling, start.noise_model
+            trend = start.kernel if isinstance(start.kernel, TrendKernel) else None
         else:
             mean = mean_from_settings(settings, x, y)
             scaling = scaling_from_settings(settings, x)
+            noise = noise_from_settings(settings)
+            trend = trend_from_settings(settings, trims, scaling, Matern52ARD(np.ones(x.shape[1])))
         keep = fit_subset(x.shape[0], gp.max_fit_points)  # hyperparameters on a stride
         z = scaling.transform(x[keep])
         resid = y[keep] - mean(x[keep])
-        ls, s2, sn2, report = fit_hyperparameters(z, resid, gp, start)
+        scale = None if noise is None else noise.scale(x[keep])
+        if trend is not None and gp.noise_floor_from_trend:
+            gp = with_floor(gp, trend_residual_variance(trend, z, resid, scale))
+        extra = None if trend is None else trend.trend_cov(z)  # the integrated-out trend
+        ls, s2, sn2, report = fit_hyperparameters(z, resid, gp, start, extra, scale)
+        kernel = Matern52ARD(ls, s2)
         belief = cls(
             x,
             y,
-            kernel=Matern52ARD(ls, s2),
+            kernel=kernel if trend is None else trend.with_base(kernel),
             mean=mean,
             noise_variance=sn2,
             scaling=scaling,
             jitter=gp.jitter,
+            noise_model=noise,
         )
         belief.fit_report = {"log_marginal_likelihood": belief.log_marginal_likelihood(), **report}
         return belief
@@ -138,6 +163,7 @@ class GPBelief:
         self._z = self.scaling.transform(self.x)
         self._resid = self.y - self.mean(self.x)
         k = self.kernel(self._z)
+        k[np.diag_indices_from(k)] += self._noise_excess(self.x)
         self._chol, self.jitter_used = cholesky_with_jitter(k, self.noise_variance, self.jitter)
         self._alpha = sla.cho_solve((self._chol, True), self._resid, check_finite=False)
         self.fresh = True  # the factor is what from_npz would compute from the saved file
@@ -149,6 +175,17 @@ class GPBelief:
         other.__dict__.update(self.__dict__)
         other.fit_report = dict(self.fit_report)
         return other
+
+    def _noise_excess(self, states: np.ndarray) -> np.ndarray | float:
+        """sigma^2(x) - sigma_n^2 per row (0 for constant noise): added to K's diagonal."""
+        if self.noise_model is None:
+            return 0.0
+        return self.noise_variance * (self.noise_model.scale(states) - 1.0)
+
+    def noise_at(self, states: np.ndarray) -> np.ndarray:
+        """Observation noise variance at states (m,): sigma_n^2, or its q-bar scaling."""
+        xs = np.atleast_2d(np.asarray(states, float))
+        return self.noise_variance + self._noise_excess(xs) + np.zeros(xs.shape[0])
 
     @property
     def n(self) -> int:
@@ -178,7 +215,7 @@ class GPBelief:
         ks = self.kernel(self._z, self.scaled(xs))
         mu = self.mean(xs) + ks.T @ self._alpha
         v = sla.solve_triangular(self._chol, ks, lower=True, check_finite=False)
-        var = self.kernel.diag(xs) - np.einsum("ij,ij->j", v, v)
+        var = self.kernel.diag(self.scaled(xs)) - np.einsum("ij,ij->j", v, v)
         return mu, np.maximum(var, 0.0)
 
     def latent_variance(self, states: np.ndarray) -> np.ndarray:
@@ -187,7 +224,7 @@ class GPBelief:
         to ~1e-15 relative."""
         xs = np.atleast_2d(np.asarray(states, float))
         v = lower_solve(self._chol, self.kernel(self._z, self.scaled(xs)))
-        return np.maximum(self.kernel.diag(xs) - np.einsum("ij,ij->j", v, v), 0.0)
+        return np.maximum(self.kernel.diag(self.scaled(xs)) - np.einsum("ij,ij->j", v, v), 0.0)
 
     def log_marginal_likelihood(self) -> float:
         return log_marginal_likelihood(self._chol, self._resid)
@@ -211,6 +248,7 @@ class GPBelief:
             self._chol, self.kernel(self._z, zn), lower=True, check_finite=False
         )
         schur = self.kernel(zn) - b.T @ b
+        schur[np.diag_indices_from(schur)] += self._noise_excess(x)
         self.x = np.vstack([self.x, x])
         self.y = np.concatenate([self.y, y])
         try:
@@ -252,6 +290,7 @@ class GPBelief:
                     mean_theta=np.asarray(self.mean.theta, float),
                     mean_chord_ft=np.float64(self.mean.mean_chord_ft),
                     jitter=np.asarray(self.jitter, float),
+                    **extra_arrays(self.kernel, self.noise_model),
                 )
                 f.flush()
                 sync_file(f.fileno())
@@ -287,16 +326,20 @@ class GPBelief:
         if int(data["format"]) != NPZ_FORMAT:
             raise BeliefFileError(f"{path}: GP belief format {int(data['format'])} not supported")
         try:
+            scaling = InputScaling(data["scale_lower"], data["scale_upper"])
+            base = Matern52ARD(data["length_scales"], float(data["signal_variance"]))
+            kernel, noise = kernel_from_arrays(data, base, scaling, float(data["mean_chord_ft"]))
             return cls(
                 data["x"],
                 data["y"],
-                kernel=Matern52ARD(data["length_scales"], float(data["signal_variance"])),
+                kernel=kernel,
                 mean=MorelliMean(
                     tuple(float(v) for v in data["mean_theta"]), float(data["mean_chord_ft"])
                 ),
                 noise_variance=float(data["noise_variance"]),
-                scaling=InputScaling(data["scale_lower"], data["scale_upper"]),
+                scaling=scaling,
                 jitter=tuple(float(v) for v in data["jitter"]),
+                noise_model=noise,
             )
         except (ValueError, TypeError, IndexError, NumericalError) as e:
             # a hand-edited or mixed-up file: name it (the constructor's own message does not)

@@ -70,9 +70,18 @@ def _unpack(theta: np.ndarray, d: int, noise: float | None) -> Hyper:
 
 
 def log_marginal_likelihood_and_grad(
-    theta: np.ndarray, z: np.ndarray, resid: np.ndarray, noise: float | None, jitter: float = 0.0
+    theta: np.ndarray,
+    z: np.ndarray,
+    resid: np.ndarray,
+    noise: float | None,
+    jitter: float = 0.0,
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray]:
     """log p(y | theta) and its gradient in theta (noise fitted iff `noise` is None, else held).
+
+    extra: a fixed covariance added to K (no hyperparameters: the integrated-out trend);
+    noise_scale: K's noise diagonal is sn2 noise_scale_i, so dK / d log sn2 = sn2 diag(scale).
 
     Raises np.linalg.LinAlgError if K is not positive definite.
     """
@@ -97,7 +106,10 @@ def log_marginal_likelihood_and_grad(
     kf *= e
     kf *= h.signal_variance
     k = kf.copy()
-    k[np.diag_indices(n)] += h.noise_variance + jitter
+    if extra is not None:
+        k += extra
+    scale = np.ones(n) if noise_scale is None else noise_scale
+    k[np.diag_indices(n)] += h.noise_variance * scale + jitter
     chol = sla.cholesky(k, lower=True, check_finite=False, overwrite_a=True)
     alpha = sla.cho_solve((chol, True), resid, check_finite=False)
     lml = -0.5 * resid @ alpha - np.log(np.diag(chol)).sum() - 0.5 * n * math.log(2 * math.pi)
@@ -117,7 +129,7 @@ def log_marginal_likelihood_and_grad(
     g_ls = (zs * zs * rows[:, None]).sum(0) - (zs * (m @ zs)).sum(0)  # 1/2 * 2 (symmetric M)
     grad = [*g_ls, 0.5 * float(np.einsum("ij,ij->", w, kf))]
     if noise is None:
-        grad.append(0.5 * float(np.trace(w)) * h.noise_variance)
+        grad.append(0.5 * float(np.diagonal(w) @ scale) * h.noise_variance)
     return float(lml), np.array(grad, float)
 
 
@@ -167,6 +179,8 @@ def fit_map(
     jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6),
     max_iterations: int = 200,
     tolerance: tuple[float, float] = (1e-7, 1e-3),
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
 ) -> MapResult:
     """Maximise log p(y | theta) + log p(theta) by L-BFGS-B from `start` and `restarts` more
     starting points drawn from the priors (or around `start` where a prior is off).
@@ -186,7 +200,9 @@ def fit_map(
         calls += 1
         for j in jit:
             try:
-                lml, g = log_marginal_likelihood_and_grad(theta, z, resid, noise, j)
+                lml, g = log_marginal_likelihood_and_grad(
+                    theta, z, resid, noise, j, extra, noise_scale
+                )
                 break
             except np.linalg.LinAlgError:
                 continue
@@ -222,7 +238,7 @@ def fit_map(
     assert best is not None
     theta = np.asarray(best.x, float)
     try:  # the plain log marginal likelihood at the optimum (fit reports, oracle tests)
-        lml = log_marginal_likelihood_and_grad(theta, z, resid, noise, 0.0)[0]
+        lml = log_marginal_likelihood_and_grad(theta, z, resid, noise, 0.0, extra, noise_scale)[0]
     except np.linalg.LinAlgError:
         lml = math.nan
     return MapResult(
