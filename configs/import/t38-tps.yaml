@@ -66,11 +66,6 @@ settings:
     # level nobody measured (the F-16 stand-in's 1e-4 is the start of the search).
     max_fit_points: 500
     fit_noise: true
-    # The floor binds Nelder-Mead's fitted sigma_n^2 too (it goes to 2.7e-7 here). Measured
-    # with the base 1e-6 floor, leave-one-event-out got worse: event 23 RMSE 2.17e-3 -> 1.31e-2,
-    # event 2 2-sigma coverage 0.91 -> 0.62 (docs/t38-validation.md). 1e-10 keeps the fit as
-    # validated; a floor is no substitute for a noise model of the measured Cm.
-    noise_variance_floor: 1.0e-10
   reward:
     mach_min: 0.4
     mach_max: 0.95

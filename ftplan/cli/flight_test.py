@@ -36,12 +36,12 @@ def import_(
         Path | None, typer.Option(help="Base settings (default: configs/ftplan.yaml).")
     ] = None,
     profile: Annotated[
-        str | None,
+        str,
         typer.Option(
-            help="Settings profile from configs/profiles/ under the map's settings "
-            "(default: none, the base file and the map as validated in docs/t38-validation.md)."
+            help="Settings profile from configs/profiles/ under the map's settings (ftplan: the "
+            "one validated in docs/t38-validation.md; paper: the base file and the map alone)."
         ),
-    ] = None,
+    ] = "ftplan",
     json_out: JsonFlag = False,
 ) -> None:
     """Import recorded flight-test events into a new sortie folder, one maneuver per event.

@@ -1,0 +1,138 @@
+"""Nested leave-one-event-out: the GP's settings chosen without the event that scores them.
+
+For each outer held-out event, every variant in VARIANTS is scored by leave-one-event-out on
+the other events alone (inner folds); the variant with the lowest mean inner NLPD is refitted
+on all the other events and scores the held-out one. The outer scores so estimate what the
+whole procedure (choose, then fit) does on a flight condition it has not seen.
+
+    python -m ftplan.nested DIR [--json]        (DIR: an imported sortie, e.g. the T-38's)
+
+The variants (declared in docs/t38-validation.md before any was scored): the trend with or
+without Mach terms, x the noise model (constant sigma_n^2 with the profile's floor, or q-bar
+scaled with the trend-residual floor), x the 5 Hz samples all or every 5th (1 s apart).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from ftplan.baselines import TrimLinearModel, trim_basis, trim_table, zero_model
+from ftplan.belief.gp import GPBelief
+from ftplan.belief.trend import TrimTable
+from ftplan.config import Settings
+from ftplan.errors import FtplanError
+from ftplan.sortie import Sortie
+from ftplan.threads import one_blas_thread
+from ftplan.validation import LinearModel, Scores, event_data, scores
+
+VARIANTS: dict[str, dict[str, object]] = {
+    f"{t}/{n}/s{k}": {"trend": t, **noise, "train_stride": k}
+    for t in ("trim", "trim_mach")
+    for n, noise in (
+        ("const", {"noise_model": "constant", "noise_floor_from_trend": False}),
+        ("qbar", {"noise_model": "qbar", "noise_floor_from_trend": True}),
+    )
+    for k in (1, 5)
+}
+
+Event = tuple[int, str, np.ndarray, np.ndarray, np.ndarray]
+
+
+def variant_settings(settings: Settings, name: str) -> Settings:
+    return dataclasses.replace(settings, gp=dataclasses.replace(settings.gp, **VARIANTS[name]))
+
+
+def gp_scores(
+    settings: Settings, train: list[Event], test: Event, trims: TrimTable
+) -> tuple[Scores, float]:
+    k = settings.gp.train_stride
+    xt = np.vstack([d[3][::k] for d in train])
+    yt = np.concatenate([d[4][::k] for d in train])
+    gp = GPBelief.fit(xt, yt, settings, trims=trims)
+    with one_blas_thread():
+        mu, var = gp.predict(test[3])
+    return scores(test[4], mu, var + gp.noise_at(test[3])), gp.noise_variance
+
+
+@dataclass(frozen=True)
+class OuterFold:
+    label: str
+    n: int
+    chosen: str
+    inner_nlpd: dict[str, float]
+    gp: Scores
+    linear: Scores
+    trim_linear: Scores
+    zero: Scores
+    noise_variance: float
+
+
+def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[OuterFold]:
+    settings = sortie.settings
+    data = event_data(sortie)
+    if len(data) < 3:
+        raise FtplanError(f"{sortie.path}: nested leave-one-event-out needs 3+ maneuvers")
+    names = variants or list(VARIANTS)
+    trims = trim_table([d[3] for d in data], [d[2] for d in data], settings)
+    out = []
+    for k, test in enumerate(data):
+        rest = [d for j, d in enumerate(data) if j != k]
+        inner: dict[str, float] = {}
+        for name in names:
+            vs = variant_settings(settings, name)
+            nl = [gp_scores(vs, [d for d in rest if d is not v], v, trims)[0].nlpd for v in rest]
+            inner[name] = float(np.mean(nl))
+            if log:
+                log(f"event {test[1]}: inner {name} NLPD {inner[name]:.3f}")
+        chosen = min(inner, key=inner.__getitem__)
+        vs = variant_settings(settings, chosen)
+        g, sn2 = gp_scores(vs, rest, test, trims)
+        xt = np.vstack([d[3] for d in rest])
+        yt = np.concatenate([d[4] for d in rest])
+        lin = scores(test[4], *LinearModel.fit(xt, yt).predict(test[3]))
+        tl = TrimLinearModel.fit(trim_basis(vs, trims), xt, yt)
+        out.append(
+            OuterFold(test[1], len(test[4]), chosen, inner, g, lin,
+                      scores(test[4], *tl.predict(test[3])),
+                      scores(test[4], *zero_model(yt, len(test[4]))), sn2)  # fmt: skip
+        )
+        if log:
+            log(f"event {test[1]}: chose {chosen}, GP RMSE {g.rmse:.3e} cov {g.coverage_2sigma:.2f}")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ftplan.nested")
+    ap.add_argument("sortie")
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--variants", default="", help="comma-separated subset of VARIANTS")
+    a = ap.parse_args(argv)
+    try:
+        names = [v for v in a.variants.split(",") if v] or None
+        for v in names or []:
+            if v not in VARIANTS:
+                raise FtplanError(f"unknown variant {v!r}: choose from {', '.join(VARIANTS)}")
+        folds = nested(Sortie.load(a.sortie), names, log=lambda m: print(m, file=sys.stderr))
+    except FtplanError as e:
+        print(f"ftplan: {e}", file=sys.stderr)
+        return 1
+    if a.json:
+        print(json.dumps([dataclasses.asdict(f) for f in folds], indent=1))
+        return 0
+    print("| event | n | chosen | RMSE GP | lin 8 | trim lin | Cm=0 | 2σ cov GP | NLPD GP | σn² |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for f in folds:
+        print(f"| {f.label} | {f.n} | {f.chosen} | {f.gp.rmse:.3e} | {f.linear.rmse:.3e} | "
+              f"{f.trim_linear.rmse:.3e} | {f.zero.rmse:.3e} | {f.gp.coverage_2sigma:.2f} | "
+              f"{f.gp.nlpd:.2f} | {f.noise_variance:.2e} |")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
