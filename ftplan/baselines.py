@@ -23,6 +23,16 @@ def trim_table(states: list[np.ndarray], times: list[np.ndarray], settings: Sett
     return TrimTable.from_maneuvers(states, times, settings.gp.trend_trim_seconds)
 
 
+def maneuver_trims(tels: list, settings: Settings) -> TrimTable | None:
+    """trim_table of recordings (Telemetry), or None when gp.trend is none."""
+    if settings.gp.trend == "none":
+        return None
+    from ftplan.belief import STATE_NAMES
+
+    states = [np.column_stack([t[k] for k in STATE_NAMES]) for t in tels]
+    return trim_table(states, [np.asarray(t["time_s"], float) for t in tels], settings)
+
+
 def trim_basis(settings: Settings, trims: TrimTable) -> TrendBasis:
     """The configured trend's basis (gp.trend), or the plain trim one when there is none."""
     mach = settings.gp.trend == "trim_mach"

@@ -103,7 +103,7 @@ def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[
                       scores(test[4], *zero_model(yt, len(test[4]))), sn2)  # fmt: skip
         )
         if log:
-            log(f"event {test[1]}: chose {chosen}, GP RMSE {g.rmse:.3e} cov {g.coverage_2sigma:.2f}")
+            log(f"event {test[1]}: chose {chosen}, RMSE {g.rmse:.3e}, cov {g.coverage_2sigma:.2f}")
     return out
 
 

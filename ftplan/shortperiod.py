@@ -171,7 +171,11 @@ def check_against_history(sortie: Sortie) -> ShortPeriodCheck:
 def _zero_mean(settings: Settings) -> Settings:
     """The C_Z GP has no physics-based prior here: zero mean (the Morelli form with theta = 0)."""
     zero = MeanCoefficients("none (zero mean)", {f"t{i}": 0.0 for i in range(29, 39)})
-    return dataclasses.replace(settings, mean_coefficients=zero)
+    # and no Cm trend or Cm noise model (gp.trend, gp.noise_model): C_Z is not zero in trim
+    gp = dataclasses.replace(
+        settings.gp, trend="none", noise_model="constant", noise_floor_from_trend=False
+    )
+    return dataclasses.replace(settings, mean_coefficients=zero, gp=gp)
 
 
 def write_figure(chk: ShortPeriodCheck, out: Path) -> Path:

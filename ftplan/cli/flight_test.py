@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -71,7 +71,10 @@ def import_(
     out.print(f"next: [b]ftplan fit-baseline {summary.sortie}[/]")
 
 
-def _report_validation(sortie_dirs: list[Path], figures: Path | None, json_out: bool) -> None:
+def _report_validation(
+    sortie_dirs: list[Path], figures: Path | None, json_out: bool
+) -> dict[str, Any] | None:
+    """Print the table, or with json_out return the payload (the caller prints the JSON)."""
     from rich.table import Table
 
     from ftplan.sortie import Sortie
@@ -84,28 +87,36 @@ def _report_validation(sortie_dirs: list[Path], figures: Path | None, json_out: 
         v = leave_one_event_out(sortie)
     paths = write_figures(v, figures if figures is not None else sortie.path / "validation")
     if json_out:
-        _print_json({**v.summary(), "figures": [str(p) for p in paths]})
-        return
-    t = Table(title=f"{sortie.name}: leave-one-event-out Cm prediction (GP vs linear LS)")
-    for col in ("event", "n", "RMSE GP", "RMSE lin", "2σ cov GP", "2σ cov lin", "NLPD GP",
-                "NLPD lin"):  # fmt: skip
+        return {**v.summary(), "figures": [str(p) for p in paths]}
+    t = Table(title=f"{sortie.name}: leave-one-event-out Cm prediction (GP vs baselines)")
+    for col in ("event", "n", "RMSE GP", "RMSE lin", "RMSE trim lin", "RMSE Cm=0", "2σ cov GP",
+                "2σ cov lin", "2σ cov trim lin", "NLPD GP", "NLPD lin"):  # fmt: skip
         t.add_column(col, justify="right")
     for e in v.events:
+        tl, z = e.trim_linear, e.zero
         t.add_row(e.label, str(e.n), f"{e.gp.rmse:.2e}", f"{e.linear.rmse:.2e}",
+                  f"{tl.rmse:.2e}" if tl else "-", f"{z.rmse:.2e}" if z else "-",
                   f"{e.gp.coverage_2sigma:.2f}", f"{e.linear.coverage_2sigma:.2f}",
+                  f"{tl.coverage_2sigma:.2f}" if tl else "-",
                   f"{e.gp.nlpd:.2f}", f"{e.linear.nlpd:.2f}")  # fmt: skip
     out.print(t)
     sm = v.summary()
     out.print(
-        f"GP RMSE below linear on {sm['gp_better_rmse']}/{len(v.events)} events; "
-        f"lowest GP 2σ coverage {sm['gp_min_coverage_2sigma']:.2f}",
+        f"GP RMSE below linear on {sm['gp_better_rmse']}/{len(v.events)} events, below Cm = 0 "
+        f"on {sm['gp_better_rmse_than_zero']}, <= trim-feature linear on "
+        f"{sm['gp_not_worse_rmse_than_trim_linear']}; lowest GP 2σ coverage "
+        f"{sm['gp_min_coverage_2sigma']:.2f}",
         markup=False,
     )
     for p in paths:
         out.print(f"figure: {p}", markup=False)
+    return None
 
 
-def _report_short_period(sortie_dirs: list[Path], figures: Path | None, json_out: bool) -> None:
+def _report_short_period(
+    sortie_dirs: list[Path], figures: Path | None, json_out: bool
+) -> dict[str, Any] | None:
+    """Print the table, or with json_out return the payload (the caller prints the JSON)."""
     from rich.table import Table
 
     from ftplan.shortperiod import check_against_history, require_model, write_figure
@@ -119,8 +130,7 @@ def _report_short_period(sortie_dirs: list[Path], figures: Path | None, json_out
         chk = check_against_history(sortie)
     path = write_figure(chk, figures if figures is not None else sortie.path / "validation")
     if json_out:
-        _print_json({**chk.summary(), "figure": str(path)})
-        return
+        return {**chk.summary(), "figure": str(path)}
     t = Table(title=f"{sortie.name}: short period at the historical T-38 conditions (1 g trim)")
     for col in ("Mach", "q̄ psf", "ω hist Hz", "ω GP", "ω lin", "ζ hist", "ζ GP", "ζ lin"):
         t.add_column(col, justify="right")
@@ -137,3 +147,4 @@ def _report_short_period(sortie_dirs: list[Path], figures: Path | None, json_out
         markup=False,
     )
     out.print(f"figure: {path}", markup=False)
+    return None

@@ -68,11 +68,14 @@ def report(
     """Per-maneuver table of one sortie, or the Table-III summary and Welch tests of many."""
     from ftplan.report import build_report, write_figures
 
-    if validate:
-        _report_validation(sortie_dirs, figures, json_out)
-        return
-    if short_period:
-        _report_short_period(sortie_dirs, figures, json_out)
+    if validate or short_period:  # both when both are asked (one JSON object with --json)
+        both: dict[str, Any] = {}
+        if validate:
+            both["validation"] = _report_validation(sortie_dirs, figures, json_out)
+        if short_period:
+            both["short_period"] = _report_short_period(sortie_dirs, figures, json_out)
+        if json_out:
+            _print_json(both if len(both) > 1 else next(iter(both.values())))
         return
     rep = build_report(sortie_dirs, figures=figures is not None)
     for line in rep.skipped:

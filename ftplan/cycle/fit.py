@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ftplan.acquisition import evaluation_grid, grid_weights, weighted_uncertainty
+from ftplan.baselines import maneuver_trims
 from ftplan.belief.gp import GPBelief
 from ftplan.calibration import GridCalibration, belief_calibration
 from ftplan.cycle.cost import fit_models
@@ -49,7 +50,7 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     parts = [gp_training_data(t, settings) for t in tels]
     x = np.vstack([p[0] for p in parts])
     y = np.concatenate([p[1] for p in parts])
-    belief = GPBelief.fit(x, y, settings)
+    belief = GPBelief.fit(x, y, settings, trims=maneuver_trims(tels, settings))
     grid = np.asarray(evaluation_grid(settings, models), dtype=float)
     reach = None  # evaluation_grid.weights: reachable weighs what the candidates can reach
     if settings.evaluation_grid.weights == "reachable":
