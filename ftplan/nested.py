@@ -98,9 +98,17 @@ def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[
         lin = scores(test[4], *LinearModel.fit(xt, yt).predict(test[3]))
         tl = TrimLinearModel.fit(trim_basis(vs, trims), xt, yt)
         out.append(
-            OuterFold(test[1], len(test[4]), chosen, inner, g, lin,
-                      scores(test[4], *tl.predict(test[3])),
-                      scores(test[4], *zero_model(yt, len(test[4]))), sn2)  # fmt: skip
+            OuterFold(
+                test[1],
+                len(test[4]),
+                chosen,
+                inner,
+                g,
+                lin,
+                scores(test[4], *tl.predict(test[3])),
+                scores(test[4], *zero_model(yt, len(test[4]))),
+                sn2,
+            )  # fmt: skip
         )
         if log:
             log(f"event {test[1]}: chose {chosen}, RMSE {g.rmse:.3e}, cov {g.coverage_2sigma:.2f}")

@@ -143,10 +143,14 @@ def sortie_derivatives(sortie: Sortie) -> dict[str, Any]:
     state = sortie.model.load()
     # fit-baseline stores the grid truth only when every maneuver was flown on the stand-in
     truth = state.true_cm is not None
-    return {
+    from ftplan.belief.trend import trend_coefficients
+
+    out = {
         "sortie": sortie.path.name,
         **derivative_table(state.belief, state.models, sortie.settings, truth=truth),
     }
+    coef = trend_coefficients(state.belief)  # the trend's own posterior (belief/trend.py)
+    return {**out, "trend_coefficients": coef} if coef is not None else out
 
 
 # --------------------------------------------------------------------------- rendering

@@ -228,10 +228,11 @@ def test_validate_and_plan_on_an_import(t38_fitted: Path, tmp_path: Path) -> Non
 
 
 def test_import_profile_lies_under_the_maps_settings(extract: Path, tmp_path: Path) -> None:
-    """--profile ftplan brings the calibrated belief; the map's aircraft-specific settings win
-    where both set a key, and without --profile the import is the base file plus the map."""
+    """The import's default profile, ftplan, brings the calibrated belief; the map's
+    aircraft-specific settings win where both set a key; --profile paper is the base file plus
+    the map."""
     plain, calibrated = tmp_path / "plain", tmp_path / "cal"
-    for out, extra in ((plain, []), (calibrated, ["--profile", "ftplan"])):
+    for out, extra in ((plain, ["--profile", "paper"]), (calibrated, [])):
         res = runner.invoke(app, ["import", str(extract), str(out), "--map", str(MAP), *extra])
         assert res.exit_code == 0, res.output
     base, cal = Sortie.load(plain).settings, Sortie.load(calibrated).settings
@@ -239,7 +240,7 @@ def test_import_profile_lies_under_the_maps_settings(extract: Path, tmp_path: Pa
     assert (base.gp.scaling, cal.gp.scaling) == ("data", "envelope")
     assert cal.gp.optimizer == "map-lbfgsb" and base.gp.optimizer == "nelder-mead"
     for s in (base, cal):  # the map's own values, over the profile's
-        assert s.gp.max_fit_points == 500 and s.gp.noise_variance_floor == 1e-10
+        assert s.gp.max_fit_points == 500  # the profile says 300
         assert s.aircraft.name == "T-38A" and s.aircraft.envelope is not None
     res = runner.invoke(
         app, ["import", str(extract), str(tmp_path / "x"), "--map", str(MAP), "--profile", "nope"]

@@ -108,8 +108,10 @@ def log_marginal_likelihood_and_grad(
     k = kf.copy()
     if extra is not None:
         k += extra
-    scale = np.ones(n) if noise_scale is None else noise_scale
-    k[np.diag_indices(n)] += h.noise_variance * scale + jitter
+    if noise_scale is None:
+        k[np.diag_indices(n)] += h.noise_variance + jitter
+    else:
+        k[np.diag_indices(n)] += h.noise_variance * noise_scale + jitter
     chol = sla.cholesky(k, lower=True, check_finite=False, overwrite_a=True)
     alpha = sla.cho_solve((chol, True), resid, check_finite=False)
     lml = -0.5 * resid @ alpha - np.log(np.diag(chol)).sum() - 0.5 * n * math.log(2 * math.pi)
@@ -129,7 +131,8 @@ def log_marginal_likelihood_and_grad(
     g_ls = (zs * zs * rows[:, None]).sum(0) - (zs * (m @ zs)).sum(0)  # 1/2 * 2 (symmetric M)
     grad = [*g_ls, 0.5 * float(np.einsum("ij,ij->", w, kf))]
     if noise is None:
-        grad.append(0.5 * float(np.diagonal(w) @ scale) * h.noise_variance)
+        tr = np.trace(w) if noise_scale is None else np.diagonal(w) @ noise_scale  # same bits
+        grad.append(0.5 * float(tr) * h.noise_variance)
     return float(lml), np.array(grad, float)
 
 

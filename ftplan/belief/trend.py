@@ -227,3 +227,20 @@ def coefficient_posterior(
     v = sla.solve_triangular(chol, f, lower=True, check_finite=False)
     cov = np.outer(sd, sd) * (np.eye(len(sd)) - v.T @ v)
     return mean, cov
+
+
+def trend_coefficients(belief: object) -> dict[str, dict[str, float]] | None:
+    """{name: {mean, sd}} of the trend's coefficients in a fitted belief (None without one)."""
+    kern = getattr(belief, "kernel", None)
+    if not isinstance(kern, TrendKernel):
+        return None
+    import scipy.linalg as sla
+
+    b = belief  # a GPBelief (not imported: gp.py imports this module)
+    alpha = sla.cho_solve((b.cholesky, True), b.y - b.mean(b.x), check_finite=False)  # type: ignore[attr-defined]
+    mean, cov = coefficient_posterior(kern, b.train_scaled, b.cholesky, alpha)  # type: ignore[attr-defined]
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return {
+        n: {"mean": float(m), "sd": float(v)}
+        for n, m, v in zip(kern.basis.names, mean, sd, strict=True)
+    }
