@@ -188,11 +188,12 @@ def leave_one_event_out(sortie: Sortie, settings: Settings | None = None) -> Val
         with one_blas_thread():
             mu, var = gp.predict(x)
         var_y = var + gp.noise_at(x)
-        lin = LinearModel.fit(xt, yt)
-        lmu, lvar = lin.predict(x)
-        tlin = TrimLinearModel.fit(trim_basis(settings, trims), xt, yt)
-        tmu, tvar = tlin.predict(x)
-        zmu, zvar = zero_model(yt, len(y))
+        # the baselines on every training sample (least squares wants them all)
+        xa = np.vstack([d[3] for j, d in enumerate(data) if j != k])
+        ya = np.concatenate([d[4] for j, d in enumerate(data) if j != k])
+        lmu, lvar = LinearModel.fit(xa, ya).predict(x)
+        tmu, tvar = TrimLinearModel.fit(trim_basis(settings, trims), xa, ya).predict(x)
+        zmu, zvar = zero_model(ya, len(y))
         results.append(
             EventValidation(
                 index,

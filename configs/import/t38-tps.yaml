@@ -66,6 +66,15 @@ settings:
     # level nobody measured (the F-16 stand-in's 1e-4 is the start of the search).
     max_fit_points: 500
     fit_noise: true
+    # ftplan (issue 22): the trim-referenced equation-error trend integrated out (belief/trend.py),
+    # noise sigma_n^2 (300 psf / qbar)^2 held at or above the trend's residual (belief/noise.py),
+    # trained on every 5th sample (1 s apart: the SG derivative's error is correlated over 0.8 s).
+    # Chosen by nested leave-one-event-out in all five folds (docs/t38-validation.md).
+    trend: trim
+    noise_model: qbar
+    noise_qbar_ref_psf: 300.0
+    noise_floor_from_trend: true
+    train_stride: 5
   reward:
     mach_min: 0.4
     mach_max: 0.95

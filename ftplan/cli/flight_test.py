@@ -105,7 +105,7 @@ def _report_validation(
         f"GP RMSE below linear on {sm['gp_better_rmse']}/{len(v.events)} events, below Cm = 0 "
         f"on {sm['gp_better_rmse_than_zero']}, <= trim-feature linear on "
         f"{sm['gp_not_worse_rmse_than_trim_linear']}; lowest GP 2σ coverage "
-        f"{sm['gp_min_coverage_2sigma']:.2f}",
+        f"{sm['gp_min_coverage_2sigma']:.3f}",
         markup=False,
     )
     for p in paths:
