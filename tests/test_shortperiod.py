@@ -53,3 +53,17 @@ def test_report_short_period_on_an_import(t38_fitted: Path, tmp_path: Path) -> N
     for key in ("omega_hz_gp", "omega_hz_linear", "zeta_gp", "zeta_linear"):
         assert rep["rmse"][key] is None or rep["rmse"][key] >= 0.0
     assert Path(rep["figure"]).name == "short_period.png" and Path(rep["figure"]).exists()
+
+
+@pytest.mark.slow
+def test_validate_and_short_period_in_one_json(t38_fitted: Path, tmp_path: Path) -> None:
+    """--validate --short-period --json: both reports, one object (not just the first)."""
+    out = tmp_path / "t38"
+    shutil.copytree(t38_fitted, out)
+    args = ["report", str(out), "--validate", "--short-period", "--json"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    rep = json.loads(res.stdout)
+    assert set(rep) == {"validation", "short_period"}
+    assert len(rep["short_period"]["rows"]) == 21
+    assert all("trim_linear_rmse" in e and "zero_rmse" in e for e in rep["validation"]["events"])
