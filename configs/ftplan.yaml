@@ -66,6 +66,7 @@ gp:                                # Sec. IV-C
   max_iterations: 2000
   jitter: [0.0, 1.0e-10, 1.0e-8, 1.0e-6]  # Cholesky jitter escalation
   max_fit_points: 300              # hyperparameters on at most N points (0 = all; paper: all)
+  train_stride: 1                  # the GP trained on every k-th 5 Hz sample (1 = all)
   scaling: envelope                # aircraft envelope ranges (paper: data, the baseline's min-max)
   fit_noise: true                  # paper: false, sigma_n^2 held at noise_variance
   noise_variance_floor: 1.0e-6     # lower bound on a fitted sigma_n^2

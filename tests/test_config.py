@@ -93,7 +93,6 @@ def test_older_snapshot_with_the_retired_mcts_seed_loads_with_a_note(tmp_path, s
 @pytest.mark.parametrize(
     ("block", "key", "off", "on"),
     [
-        ("gp", "train_stride", 1, 2),
         ("gp", "mean", "prior", "ridge"),
         ("cost_model", "lift_pitch_rate", False, True),
     ],

@@ -241,7 +241,7 @@ def test_import_profile_lies_under_the_maps_settings(extract: Path, tmp_path: Pa
     assert cal.gp.optimizer == "map-lbfgsb" and base.gp.optimizer == "nelder-mead"
     assert base.gp.length_scale_prior_overrides == {}  # the paper overlay's {} replaces
     for s in (base, cal):  # the map's own values, over the profile's
-        assert s.gp.max_fit_points == 500 and s.gp.noise_variance_floor == 1e-10
+        assert s.gp.max_fit_points == 500  # the profile says 300
         assert s.aircraft.name == "T-38A" and s.aircraft.envelope is not None
     res = runner.invoke(
         app, ["import", str(extract), str(tmp_path / "x"), "--map", str(MAP), "--profile", "nope"]

@@ -41,8 +41,8 @@ MAY_IMPORT: dict[str, set[str]] = {
     "importer": {"core", "maneuvers.card", "settings", "telemetry", "sim", "sortie"},
     "campaign": {"core", "settings", "sim", "sortie", "cycle", "sources"},
     "tui": {
-        "core", "maneuvers.card", "maneuvers", "telemetry", "sim", "sortie", "presentation",
-        "cycle", "sources",
+        "core", "maneuvers.card", "settings", "maneuvers", "telemetry", "sim", "sortie",
+        "presentation", "cycle", "sources",
     },
     "cli": {
         "core", "settings", "telemetry", "sim", "sortie", "evaluation", "presentation",

@@ -11,6 +11,7 @@ import numpy as np
 
 from ftplan.belief.calibration import belief_calibration
 from ftplan.belief.gp import GPBelief
+from ftplan.belief.trend import maneuver_trims
 from ftplan.core.fileio import now_iso
 from ftplan.cycle.cost import fit_models
 from ftplan.cycle.plan import candidates
@@ -31,7 +32,7 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     parts = [gp_training_data(t, settings) for t in tels]
     x = np.vstack([p[0] for p in parts])
     y = np.concatenate([p[1] for p in parts])
-    belief = GPBelief.fit(x, y, settings)
+    belief = GPBelief.fit(x, y, settings, trims=maneuver_trims(tels, settings))
     grid = np.asarray(evaluation_grid(settings, models), dtype=float)
     reach = None  # evaluation_grid.weights: reachable weighs what the candidates can reach
     if settings.evaluation_grid.weights == "reachable":

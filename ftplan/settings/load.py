@@ -20,9 +20,11 @@ from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints, value_range
 from ftplan.settings.types import (
     BASE_PROFILE,
+    GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
     GP_SCALINGS,
+    GP_TRENDS,
     LENGTH_SCALE_PRIORS,
     ActionSpace,
     Aircraft,
@@ -55,7 +57,9 @@ __all__ = [
     "DEFAULT_PROFILE",
     "GP_OPTIMIZERS",
     "GP_REFITS",
+    "GP_NOISE_MODELS",
     "GP_SCALINGS",
+    "GP_TRENDS",
     "LENGTH_SCALE_PRIORS",
     "PROFILE_DIR",
     "RETIRED_KEYS",
@@ -107,7 +111,6 @@ RETIRED_KEYS: dict[tuple[str, str], tuple[object, str]] = {
         "never read on the sortie path: each plan is seeded by the sortie "
         "(sortie.yaml seed * 1000 + card index)",
     ),
-    ("gp", "train_stride"): (1, "no profile thinned the training samples"),
     ("gp", "mean"): ("prior", "the prior mean is the configured coefficients as given"),
     ("gp", "mean_ridge"): (None, "the ridge-refitted mean was never shipped"),
     ("cost_model", "lift_pitch_rate"): (False, "no profile fitted the pitch-rate lift"),
@@ -304,6 +307,8 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("scaling", GP_SCALINGS),
         ("refit", GP_REFITS),
         ("length_scale_prior", LENGTH_SCALE_PRIORS),
+        ("trend", GP_TRENDS),
+        ("noise_model", GP_NOISE_MODELS),
     ):
         if getattr(s.gp, key) not in allowed:
             raise ConfigError(f"{file}: gp.{key}: one of {', '.join(allowed)}")

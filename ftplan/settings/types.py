@@ -83,6 +83,8 @@ GP_SCALINGS = ("data", "envelope")
 GP_OPTIMIZERS = ("nelder-mead", "map-lbfgsb")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
+GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
+GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,10 @@ class GPSettings:
     # stride through the data (0 = all, the paper's way); the posterior still uses them all.
     # Real 5 Hz records hold thousands of highly correlated samples.
     max_fit_points: int = field(default=0, metadata=value_range(0, None))
+    # condition the GP on every k-th sample of a maneuver's recording (1 = all of the 5 Hz
+    # samples); the T-38 map takes every 5th (1 s apart, past the 0.8 s window that
+    # differentiates the pitch rate: the samples' errors are then nearly independent)
+    train_stride: int = field(default=1, metadata=value_range(1, 50))
     scaling: str = "data"
     fit_noise: bool = False
     noise_variance_floor: float = field(default=1e-6, metadata=value_range(0.0, None, open_lo=True))
@@ -118,6 +124,18 @@ class GPSettings:
     # every update); in between the posterior is conditioned exactly with the hyperparameters
     # held (issue 9: a refit is O(n^3) per L-BFGS-B evaluation, a block update O(n^2 m)).
     refit_growth: float = field(default=0.0, metadata=value_range(0.0, 10.0))
+    # ftplan (issue 22): explicit-basis trend integrated out as a kernel term (belief/trend.py):
+    # none | trim (d_alpha, d_de, qhat from each maneuver's trim) | trim_mach (also x (M - 0.7))
+    trend: str = "none"
+    # prior sd of the trend coefficients (alpha per rad, de per rad, qhat; the Mach terms the
+    # same per unit Mach): B = diag(sd^2), vague against plausible values (|Cm_a| < 1.5/rad)
+    trend_prior_sd: tuple[float, float, float] = (3.0, 3.0, 50.0)
+    trend_trim_seconds: float = field(default=1.0, metadata=value_range(0.0, 60.0))
+    # observation noise: constant sigma_n^2, or sigma_n^2 (qbar_ref / qbar)^2 (belief/noise.py)
+    noise_model: str = "constant"
+    noise_qbar_ref_psf: float = field(default=300.0, metadata=value_range(0.0, None, open_lo=True))
+    # hold a fitted sigma_n^2 at or above the trend's own (weighted) residual variance
+    noise_floor_from_trend: bool = False
 
 
 @dataclass(frozen=True)

@@ -107,8 +107,11 @@ def training_data(tel: Telemetry, settings: Settings) -> tuple[np.ndarray, np.nd
 
 
 def gp_training_data(tel: Telemetry, settings: Settings) -> tuple[np.ndarray, np.ndarray, str]:
-    """What the GP is fitted and conditioned on: every complete sample (training_data)."""
-    return training_data(tel, settings)
+    """training_data thinned to every gp.train_stride-th complete sample (the first kept): what
+    the GP is fitted and conditioned on. Validation keeps whole time histories (training_data)."""
+    x, y, method = training_data(tel, settings)
+    k = settings.gp.train_stride
+    return x[::k], y[::k], method
 
 
 def last_fuel_and_mach(sortie: Sortie, before: int | None = None) -> tuple[float, float] | None:
