@@ -8,7 +8,9 @@ with several settings profiles (`--profiles paper,ftplan`) every profile flies e
 on the same seeds, into OUT/<profile>-<policy>-<run>/. With several fuel budgets
 (`--fuel-budgets none,1500`: the count-limited sortie and a 1500-lb one) every budget flies every
 profile and policy on the same seeds too, into OUT/<profile>-<budget>-<policy>-<run>/ (budget
-`count` or e.g. `1500lb`).
+`count` or e.g. `1500lb`). With several truths (`--truths nominal,cmq-minus30`: the stand-in's
+pitch aerodynamics, configs/truths/) every truth flies every cell on the same seeds too, into
+OUT/<profile>-[<budget>-]<truth>-<policy>-<run>/; each sortie's folder names its truth.
 
 Any concurrent.futures.Executor runs the sorties: ProcessPoolExecutor by default, or e.g. a
 Dask cluster's `distributed.Client(...).get_executor()` passed as `executor=`.
@@ -37,6 +39,7 @@ from ftplan.sortie import POLICIES, Phase, Sortie
 
 if TYPE_CHECKING:
     from ftplan.sim.simconfig import SimConfig
+    from ftplan.sim.truths import Truth
 
 CampaignProgress = Callable[[int, int, str], None]
 
@@ -84,6 +87,7 @@ class SortieJob:
     profile: str = DEFAULT_PROFILE
     fuel_budget_lb: float | None = None
     count_limited: bool = False  # --fuel-budgets none: no budget, whatever the config says
+    truth: Truth | None = None  # the stand-in's aerodynamics (None: nominal)
 
 
 def parse_fuel_budgets(text: str) -> list[float | None]:
@@ -142,8 +146,12 @@ def fly_sortie(job: SortieJob) -> str:
     if sortie is not None and sortie.phase is not Phase.DONE:
         move_aside(path)
         sortie = None
+    if sortie is not None:
+        _check_truth(sortie, job)
     if sortie is None:
-        sortie = Sortie.create(path, job.policy, job.settings, seed=job.seed, source="sim")
+        sortie = Sortie.create(
+            path, job.policy, job.settings, seed=job.seed, source="sim", truth=job.truth
+        )
     standin = None
     while (ph := sortie.phase) is not Phase.DONE:
         if ph is Phase.FLY:
@@ -169,6 +177,18 @@ def fly_sortie(job: SortieJob) -> str:
     return str(path)
 
 
+def _check_truth(sortie: Sortie, job: SortieJob) -> None:
+    """A kept sortie must have been flown on the job's truth (same name and same tables)."""
+    from ftplan.sim.truths import NOMINAL, sortie_truth
+
+    want = job.truth or NOMINAL
+    if sortie_truth(sortie).aero != want.aero or sortie.truth_name != want.name:
+        raise SortieError(
+            f"{sortie.path}: flown on truth {sortie.truth_name!r}, not {want.name!r} as asked; "
+            "move it away or use another OUT"
+        )
+
+
 def _run_job(job: SortieJob) -> tuple[str, str | None]:
     """Worker entry: (folder, None) or (folder, one-line error). Never raises across processes."""
     from ftplan.threads import one_blas_thread
@@ -190,9 +210,15 @@ def _run_job(job: SortieJob) -> tuple[str, str | None]:
         return job.path, f"{e.__class__.__name__}: {e} (traceback in {job.path}/error.txt)"
 
 
-def _finished(path: Path) -> bool:
+def _finished(job: SortieJob) -> bool:
+    """Done, and on the job's truth (else the job runs and reports the mismatch)."""
+    path = Path(job.path)
     try:
-        return (path / "sortie.yaml").exists() and Sortie.load(path).phase is Phase.DONE
+        if not (path / "sortie.yaml").exists():
+            return False
+        sortie = Sortie.load(path)
+        _check_truth(sortie, job)
+        return sortie.phase is Phase.DONE
     except FtplanError:
         return False  # broken: let the job report it
 
@@ -234,6 +260,7 @@ def jobs_for(
     fuel_budget_lb: float | None = None,
     fuel_reserve_lb: float | None = None,
     fuel_budgets: Sequence[float | None] | None = None,
+    truths: Sequence[Truth] | None = None,
 ) -> list[SortieJob]:
     """Interleave budgets, profiles and policies (run 0 of each, then run 1, ...) so partial
     results stay balanced. With `fuel_budgets` (several sortie kinds) each run's budgeted
@@ -258,9 +285,13 @@ def jobs_for(
         for profile in profiles
     }
     sim = load_sim_config()
+    # with truths given every folder names its truth, nominal too; without, names as before
+    members: list[tuple[Truth | None, str]] = [(None, "")]
+    if truths is not None:
+        members = [(t, f"{t.name}-") for t in truths]
     return [
         SortieJob(
-            str(out / f"{profile}-{tag}{policy}-{r:02d}"),
+            str(out / f"{profile}-{tag}{ttag}{policy}-{r:02d}"),
             policy,
             seed + r,
             snapshot[profile, budget, count],
@@ -268,9 +299,11 @@ def jobs_for(
             profile,
             budget,
             count,
+            truth,
         )
         for r in range(runs)
         for budget, count, tag in kinds
+        for truth, ttag in members
         for profile in profiles
         for policy in policies
     ]
@@ -291,9 +324,10 @@ def run_campaign(
     fuel_budget_lb: float | None = None,
     fuel_reserve_lb: float | None = None,
     fuel_budgets: Sequence[float | None] | None = None,
+    truths: Sequence[Truth] | None = None,
 ) -> CampaignResult:
-    """Fly runs x profiles x policies (x fuel_budgets) sorties into
-    OUT/<profile>-[<budget>-]<policy>-<run>/ and collect the finished folders."""
+    """Fly runs x profiles x policies (x fuel_budgets) (x truths) sorties into
+    OUT/<profile>-[<budget>-][<truth>-]<policy>-<run>/ and collect the finished folders."""
     if fuel_budgets is not None and fuel_budget_lb is not None:
         raise ConfigError("--fuel-budget and --fuel-budgets: give one of them")
     out = Path(out)
@@ -309,6 +343,7 @@ def run_campaign(
         fuel_budget_lb,
         fuel_reserve_lb,
         fuel_budgets,
+        truths,
     )
     result = CampaignResult(out)
     own = executor is None
@@ -322,7 +357,7 @@ def run_campaign(
                     max_workers=min(n, len(jobs)), mp_context=mp.get_context("spawn")
                 )
             )
-        finished = [j for j in jobs if _finished(Path(j.path))]  # kept, not even submitted
+        finished = [j for j in jobs if _finished(j)]  # kept, not even submitted
         futures = {executor.submit(_run_job, j): j for j in jobs if j not in finished}
         result.sortie_dirs.extend(Path(j.path) for j in finished)
         for done, fut in enumerate(cf.as_completed(futures), start=len(finished) + 1):

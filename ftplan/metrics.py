@@ -102,6 +102,7 @@ class SortieMetrics:
     # true RMSE over the whole grid alike (= true_rmse when the weights are uniform)
     true_rmse_all: tuple[float | None, ...] = ()
     planned: tuple[Debrief, ...] = field(default=(), compare=False)  # planned debriefs
+    truth: str = "nominal"  # the stand-in's aerodynamics it was flown on (configs/truths/)
 
     @property
     def k(self) -> int:
@@ -173,6 +174,7 @@ class SortieMetrics:
             "name": self.name,
             "policy": self.policy,
             "profile": self.profile,
+            "truth": self.truth,
             "source": self.source,
             "k": self.k,
             "U0": self.u0,
@@ -249,6 +251,7 @@ class SortieMetrics:
             fuel_budget_lb=sortie.settings.fuel_budget.budget_lb,
             true_rmse_all=tuple(None if v is None else float(v) for v in rmse_all),
             planned=tuple(d for _, d in planned),
+            truth=sortie.truth_name,
         )
 
 

@@ -28,7 +28,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ftplan import __version__
 from ftplan.boundedio import clip
@@ -42,6 +42,9 @@ from ftplan.lock import LOCK_FILE
 from ftplan.slot import DEBRIEF_FILE, TELEMETRY_FILE, Card, ManeuverSlot
 from ftplan.store import ModelStore
 from ftplan.telemetry.recorder import has_data_rows
+
+if TYPE_CHECKING:
+    from ftplan.sim.truths import Truth
 
 POLICIES = ("mcts", "lookahead", "greedy", "fixed")
 SOURCES = ("xplane", "sim", "import")
@@ -72,6 +75,7 @@ class SortieInfo:
     created: str
     ftplan_version: str
     profile: str = "paper"  # settings profile (configs/profiles/); folders from before: paper
+    truth: str = "nominal"  # the stand-in's aerodynamics (configs/truths/; truth.yaml holds it)
 
 
 # --------------------------------------------------------------------------- the folder
@@ -96,7 +100,9 @@ class Sortie:
         settings: Settings,
         seed: int = 0,
         source: str = "xplane",
+        truth: Truth | None = None,
     ) -> Sortie:
+        """truth: the stand-in's aerodynamics (ftplan.sim.truths), snapshotted in truth.yaml."""
         path = Path(path)
         if policy not in POLICIES:
             raise SortieError(f"unknown policy {clip(policy)}: choose one of {', '.join(POLICIES)}")
@@ -116,8 +122,13 @@ class Sortie:
             created=now_iso(),
             ftplan_version=__version__,
             profile=settings.profile,
+            truth="nominal" if truth is None else truth.name,
         )
         atomic_write_yaml(path / "config.yaml", settings.to_dict())
+        if truth is not None and info.truth != "nominal":
+            from ftplan.sim.truths import write_snapshot  # JSBSim only for stand-in truths
+
+            write_snapshot(path, truth)
         atomic_write_yaml(path / "sortie.yaml", dataclasses.asdict(info))
         (path / "maneuvers").mkdir(exist_ok=True)
         ModelStore(path).create()
@@ -166,6 +177,10 @@ class Sortie:
     @property
     def profile(self) -> str:
         return self.settings.profile
+
+    @property
+    def truth_name(self) -> str:
+        return self.info.truth
 
     @property
     def seed(self) -> int:

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from ftplan.aero import AeroModels
     from ftplan.belief.gp import GPBelief
     from ftplan.config import Settings
+    from ftplan.sim.truths import Truth
     from ftplan.sortie import Sortie
 
 DIMS = ("alpha_rad", "de_rad", "q_rads")
@@ -62,9 +63,10 @@ def derivative_table(
     belief: GPBelief,
     models: AeroModels,
     settings: Settings,
-    truth: bool = False,
+    truth: Truth | None = None,
 ) -> dict[str, Any]:
-    """Rows per Mach: trim state, mean and sigma of each quantity, and the truth if asked."""
+    """Rows per Mach: trim state, mean and sigma of each quantity, and the truth's if given
+    (the stand-in's aerodynamics the sortie flew, ftplan.sim.truths)."""
     states = trim_line(settings, models)
     mean, var = posterior_gradient(belief, states, DIMS)
     sd = np.sqrt(var)
@@ -77,10 +79,10 @@ def derivative_table(
         "static_margin": (-mean[:, 0] / cla, sd[:, 0] / cla),
     }
     true = None
-    if truth:
+    if truth is not None:
         from ftplan.sim.truth import true_cm_gradient  # JSBSim only for stand-in sorties
 
-        g = true_cm_gradient(states, settings, DIMS)
+        g = true_cm_gradient(states, settings, DIMS, truth)
         true = {
             "cm_alpha": g[:, 0],
             "cm_de": g[:, 1],
@@ -142,7 +144,11 @@ def sortie_derivatives(sortie: Sortie) -> dict[str, Any]:
 
     state = sortie.model.load()
     # fit-baseline stores the grid truth only when every maneuver was flown on the stand-in
-    truth = state.true_cm is not None
+    truth = None
+    if state.true_cm is not None:
+        from ftplan.sim.truths import sortie_truth
+
+        truth = sortie_truth(sortie)
     return {
         "sortie": sortie.path.name,
         **derivative_table(state.belief, state.models, sortie.settings, truth=truth),

@@ -137,6 +137,14 @@ def campaign(
             show_default=False,
         ),
     ] = None,
+    truths: Annotated[
+        str | None,
+        typer.Option(
+            help="Fly every cell on each of these stand-in aerodynamics (configs/truths/), "
+            "e.g. nominal,cmq-minus30; folders and report groups name the truth.",
+            show_default=False,
+        ),
+    ] = None,
     scheduler: Annotated[
         str | None,
         typer.Option(
@@ -164,6 +172,11 @@ def campaign(
     pols = parse_policies(policies)
     profs = parse_profiles(profiles)
     budgets = None if fuel_budgets is None else parse_fuel_budgets(fuel_budgets)
+    zoo = None
+    if truths is not None:
+        from ftplan.sim.truths import parse_truths
+
+        zoo = parse_truths(truths)
     t0 = time.monotonic()
     with err.status("flying sorties ...") as st:
 
@@ -194,6 +207,7 @@ def campaign(
                 fuel_budget_lb=fuel_budget,
                 fuel_reserve_lb=fuel_reserve,
                 fuel_budgets=budgets,
+                truths=zoo,
             )
     wall = time.monotonic() - t0
     for name, msg in result.failures:  # typer.echo: rich would wrap a long path mid-message

@@ -134,5 +134,6 @@ def grid_truth(sortie: Sortie, grid: np.ndarray) -> np.ndarray | None:
     if any(recording_source(sortie, s) != "sim" for s in sortie.iter_recorded()):
         return None
     from ftplan.sim.truth import true_cm  # JSBSim only where the stand-in flew
+    from ftplan.sim.truths import sortie_truth  # the aircraft it flew (configs/truths/)
 
-    return np.asarray(true_cm(grid, sortie.settings), dtype=float)
+    return np.asarray(true_cm(grid, sortie.settings, sortie_truth(sortie)), dtype=float)

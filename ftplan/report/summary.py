@@ -106,9 +106,11 @@ def _metric_value(m: SortieMetrics, metric: str, at_lb: float | None = None) -> 
 
 
 def _setting(m: SortieMetrics) -> str:
-    """What a sortie was flown under besides its policy: profile, and fuel budget if any."""
+    """What a sortie was flown under besides its policy: profile, fuel budget if any, and the
+    truth (the stand-in's aerodynamics) unless nominal, e.g. 'ftplan 1500 lb on cmq-minus30'."""
     budget = "" if m.fuel_budget_lb is None else f" {m.fuel_budget_lb:g} lb"
-    return (m.profile or "paper") + budget
+    truth = "" if m.truth == "nominal" else f" on {m.truth}"
+    return (m.profile or "paper") + budget + truth
 
 
 def group_name(group: str) -> str:

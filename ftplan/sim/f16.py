@@ -20,6 +20,7 @@ import jsbsim
 import numpy as np
 
 from ftplan.errors import FtplanError
+from ftplan.sim.truths import NOMINAL, Truth, aircraft_path
 
 MODEL = "f16"
 # Internal tanks 0 and 1 hold 3,486 lb each (f16.xml); tanks 2-3 are external and stay empty.
@@ -89,10 +90,13 @@ def quiet() -> Iterator[None]:
 jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim-wide: no banner, no load report on stdout
 
 
-def new_exec() -> jsbsim.FGFDMExec:
-    """A freshly loaded F-16 (5 ms)."""
+def new_exec(truth: Truth = NOMINAL) -> jsbsim.FGFDMExec:
+    """A freshly loaded F-16 (5 ms), with the truth's pitch overlay (ftplan.sim.truths)."""
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_debug_level(0)
+    folder = aircraft_path(truth)
+    if folder is not None:
+        fdm.set_aircraft_path(str(folder))
     if not fdm.load_model(MODEL):
         raise SimError(f"JSBSim could not load aircraft {MODEL!r}")
     return fdm
@@ -178,19 +182,23 @@ def pitch_command(fdm: jsbsim.FGFDMExec) -> float:
 
 
 @functools.lru_cache(maxsize=1024)
-def pullup_trim(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) -> TrimPoint | None:
+def pullup_trim(
+    mach: float, altitude_ft: float, fuel_lb: float, nz_g: float, truth: Truth = NOMINAL
+) -> TrimPoint | None:
     """Steady pull-up trim, None if it fails: from the shipped table where it covers the point
-    (ftplan/sim/_trim_table.py: no stdout chatter), else trimmed live."""
-    tabled = tabled_trim(mach, altitude_ft, fuel_lb, nz_g)
+    (ftplan/sim/_trim_table.py, the nominal aircraft: no stdout chatter), else trimmed live."""
+    tabled = tabled_trim(mach, altitude_ft, fuel_lb, nz_g) if truth.is_nominal else False
     if tabled is not False:
         return tabled
-    return live_pullup_trim(mach, altitude_ft, fuel_lb, nz_g)
+    return live_pullup_trim(mach, altitude_ft, fuel_lb, nz_g, truth)
 
 
 LEF_SWITCH_BRACKET_G = 0.05  # load factor either side of a trim that failed on the flap switch
 
 
-def holds_pullup(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) -> bool:
+def holds_pullup(
+    mach: float, altitude_ft: float, fuel_lb: float, nz_g: float, truth: Truth = NOMINAL
+) -> bool:
     """Whether a steady pull-up at nz_g is within stick authority.
 
     JSBSim's F-16 drops its leading-edge flap as a switch at alpha > 0.0873 rad (f16.xml
@@ -200,10 +208,10 @@ def holds_pullup(mach: float, altitude_ft: float, fuel_lb: float, nz_g: float) -
     converge LEF_SWITCH_BRACKET_G either side is that switch, not the envelope's edge: the
     stick a steady pull-up needs grows with load factor, so it is within authority in between.
     """
-    if pullup_trim(mach, altitude_ft, fuel_lb, nz_g) is not None:
+    if pullup_trim(mach, altitude_ft, fuel_lb, nz_g, truth) is not None:
         return True
     bracket = (nz_g - LEF_SWITCH_BRACKET_G, nz_g + LEF_SWITCH_BRACKET_G)
-    return all(pullup_trim(mach, altitude_ft, fuel_lb, n) is not None for n in bracket)
+    return all(pullup_trim(mach, altitude_ft, fuel_lb, n, truth) is not None for n in bracket)
 
 
 def tabled_trim(
@@ -227,10 +235,10 @@ def tabled_trim(
 
 
 def live_pullup_trim(
-    mach: float, altitude_ft: float, fuel_lb: float, nz_g: float
+    mach: float, altitude_ft: float, fuel_lb: float, nz_g: float, truth: Truth = NOMINAL
 ) -> TrimPoint | None:
     """Steady pull-up trim on a fresh model (a failed trim corrupts the model); None if it fails."""
-    fdm = new_exec()
+    fdm = new_exec(truth)
     initial_conditions(fdm, altitude_ft, mach, fuel_lb)
     if not _trim(fdm, nz_g):
         return None
@@ -291,14 +299,16 @@ def fuel_bucket(fuel_lb: float) -> float:
     return min(fuel, INTERNAL_CAPACITY_LB)
 
 
-def pitch_schedule(mach: float, altitude_ft: float, fuel_lb: float) -> PitchSchedule:
-    """Schedule at (Mach, altitude, fuel bucket), cached per process."""
-    return _schedule(round(mach, 3), round(altitude_ft, -2), fuel_bucket(fuel_lb))
+def pitch_schedule(
+    mach: float, altitude_ft: float, fuel_lb: float, truth: Truth = NOMINAL
+) -> PitchSchedule:
+    """Schedule at (Mach, altitude, fuel bucket) of the truth's aircraft, cached per process."""
+    return _schedule(round(mach, 3), round(altitude_ft, -2), fuel_bucket(fuel_lb), truth)
 
 
 @functools.lru_cache(maxsize=128)
-def _schedule(mach: float, altitude_ft: float, fuel_lb: float) -> PitchSchedule:
-    points = [pullup_trim(mach, altitude_ft, fuel_lb, n) for n in SCHEDULE_NZ]
+def _schedule(mach: float, altitude_ft: float, fuel_lb: float, truth: Truth) -> PitchSchedule:
+    points = [pullup_trim(mach, altitude_ft, fuel_lb, n, truth) for n in SCHEDULE_NZ]
     ok = [p for p in points if p is not None]
     if len(ok) < 2 or all(abs(p.nz_g - 1.0) > 1e-9 for p in ok):
         raise SimError(f"no pull-up trims at M{mach:.2f}, {altitude_ft:.0f} ft: cannot fly there")
@@ -313,8 +323,11 @@ def _schedule(mach: float, altitude_ft: float, fuel_lb: float) -> PitchSchedule:
 class F16:
     """One JSBSim F-16 flown by ftplan's pilot: trimmed level, pitch trim moved into the stick."""
 
-    def __init__(self, altitude_ft: float, mach: float, fuel_lb: float) -> None:
-        self.fdm = new_exec()
+    def __init__(
+        self, altitude_ft: float, mach: float, fuel_lb: float, truth: Truth = NOMINAL
+    ) -> None:
+        self.truth = truth
+        self.fdm = new_exec(truth)
         initial_conditions(self.fdm, altitude_ft, mach, fuel_lb)
         if not _trim(self.fdm, 1.0):
             raise SimError(f"level trim failed at M{mach:.2f}, {altitude_ft:.0f} ft")

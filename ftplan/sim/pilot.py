@@ -21,6 +21,7 @@ from ftplan.atmosphere import G0_FPS2
 from ftplan.maneuvers import Maneuver
 from ftplan.sim.f16 import STICK_LIMITS, PitchSchedule, SimError, pitch_schedule
 from ftplan.sim.simconfig import ExecutionNoise, PilotGains
+from ftplan.sim.truths import NOMINAL, Truth
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,9 @@ class MachBlend:
 
     STEP = 0.1
 
-    def __init__(self, altitude_ft: float) -> None:
+    def __init__(self, altitude_ft: float, truth: Truth = NOMINAL) -> None:
         self.altitude_ft = altitude_ft
+        self.truth = truth
 
     def at(self, mach: float, fuel_lb: float) -> PitchSchedule:
         lo = math.floor(mach / self.STEP + 1e-9) * self.STEP
@@ -93,7 +95,7 @@ class MachBlend:
 
     def _get(self, mach: float, fuel_lb: float) -> PitchSchedule | None:
         try:
-            return pitch_schedule(round(mach, 2), self.altitude_ft, fuel_lb)
+            return pitch_schedule(round(mach, 2), self.altitude_ft, fuel_lb, self.truth)
         except SimError:
             return None
 

@@ -27,6 +27,7 @@ from ftplan.sim.f16 import (
 )
 from ftplan.sim.pilot import Execution, MachBlend, Pilot, draw_execution
 from ftplan.sim.simconfig import SimConfig, load_sim_config
+from ftplan.sim.truths import NOMINAL, Truth
 
 Frame = dict[str, float]
 Send = Callable[[Frame], None] | None
@@ -107,7 +108,8 @@ class StandIn:
 
     fuel_lb (default settings.flight.initial_fuel_lb = 5,000 lb, split evenly over the two
     internal tanks, externals empty; CG pinned, see ftplan.sim.f16) and mach (default: the first
-    baseline card's) let a sortie resume where it left off. realtime: None = as fast as
+    baseline card's) let a sortie resume where it left off. truth: the pitch aerodynamics flown
+    (ftplan.sim.truths; default the stock F-16). realtime: None = as fast as
     possible, 1.0 = real time, 4.0 = four times faster; an attribute, changeable between legs.
     Raises SimError (one line) if the aircraft cannot be trimmed there.
     """
@@ -120,20 +122,22 @@ class StandIn:
         fuel_lb: float | None = None,
         mach: float | None = None,
         realtime: float | None = None,
+        truth: Truth = NOMINAL,
     ) -> None:
         self.settings = settings
+        self.truth = truth
         self.cfg = sim_cfg if sim_cfg is not None else load_sim_config()
         self.rng = np.random.default_rng(seed)
         self.altitude_ft = settings.flight.reference_altitude_ft
         fuel = settings.flight.initial_fuel_lb if fuel_lb is None else float(fuel_lb)
         if mach is None:
             mach = settings.baseline[0].mach if settings.baseline else 0.7
-        self.f16 = F16(self.altitude_ft, float(mach), fuel)
+        self.f16 = F16(self.altitude_ft, float(mach), fuel, truth)
         self.dt = self.f16.dt
         self.realtime = realtime
         self.mach_target = float(mach)
         self.pilot = Pilot(self.cfg.pilot)
-        self._blend = MachBlend(self.altitude_ft)
+        self._blend = MachBlend(self.altitude_ft, truth)
         self._frame_every = max(1, round(1.0 / (settings.flight.sample_rate_hz * self.dt)))
         self._steps = 0
         self._last_sent_t = -math.inf
@@ -161,7 +165,9 @@ class StandIn:
         if m.g_peak > lim.max or m.g_min < lim.min:
             return False, f"{m.label()}: outside the load limits {lim.min:+g}/{lim.max:+g} g"
         fuel = fuel_bucket(self.fuel_lb)
-        if not holds_pullup(round(m.mach, 3), round(self.altitude_ft, -2), fuel, m.g_peak):
+        if not holds_pullup(
+            round(m.mach, 3), round(self.altitude_ft, -2), fuel, m.g_peak, self.truth
+        ):
             return False, (
                 f"{m.label()}: cannot reach {m.g_peak:g} g at M{m.mach:.2f} "
                 "(no steady pull-up trim within stick authority)"
@@ -300,7 +306,7 @@ class StandIn:
         pacer = _Pacer(self.realtime, self.time_s)
         t0, fuel0 = self.time_s, self.fuel_lb
         # Trims at the card's Mach (not the pilot's offset one, which would defeat the cache).
-        sched = pitch_schedule(m.mach, self.altitude_ft, self.fuel_lb)
+        sched = pitch_schedule(m.mach, self.altitude_ft, self.fuel_lb, self.truth)
         first = self.f16.frame()
         if first["time_s"] > self._last_sent_t:  # sent already if this follows another fly()
             self._emit(first, send, pacer)

@@ -22,6 +22,7 @@ import numpy as np
 from ftplan.belief import STATE_NAMES
 from ftplan.config import Settings
 from ftplan.sim.f16 import initial_conditions, new_exec
+from ftplan.sim.truths import NOMINAL, Truth
 
 # The GP state order has one definition; truth evaluates states in that order.
 STATE_COLUMNS = STATE_NAMES
@@ -39,10 +40,14 @@ def leading_edge_flap_rad(alpha_rad: float, mach: float) -> float:
 
 
 class CmOracle:
-    """One FGFDMExec with the FCS off, reused for every state (~30 us a state)."""
+    """One FGFDMExec with the FCS off, reused for every state (~30 us a state); it loads the
+    truth's aircraft, the same file the stand-in flies (ftplan.sim.truths)."""
 
-    def __init__(self, fuel_lb: float, reference_altitude_ft: float = 15000.0) -> None:
-        self.fdm: jsbsim.FGFDMExec = new_exec()
+    def __init__(
+        self, fuel_lb: float, reference_altitude_ft: float = 15000.0, truth: Truth = NOMINAL
+    ) -> None:
+        self.truth = truth
+        self.fdm: jsbsim.FGFDMExec = new_exec(truth)
         initial_conditions(self.fdm, reference_altitude_ft, 0.7, fuel_lb)
         self.fdm["simulation/models/FGFCS/enabled"] = 0
         self.area_chord = self.fdm["metrics/Sw-sqft"] * self.fdm["metrics/cbarw-ft"]
@@ -79,16 +84,16 @@ class CmOracle:
 
 
 @functools.lru_cache(maxsize=8)
-def _oracle(fuel_lb: float, altitude_ft: float) -> CmOracle:
-    return CmOracle(fuel_lb, altitude_ft)
+def _oracle(fuel_lb: float, altitude_ft: float, truth: Truth = NOMINAL) -> CmOracle:
+    return CmOracle(fuel_lb, altitude_ft, truth)
 
 
-def true_cm(states: np.ndarray, settings: Settings) -> np.ndarray:
-    """The model's true Cm at GP states (n, 8) = [mach, rho, qbar, p, q, r, alpha, de]."""
+def true_cm(states: np.ndarray, settings: Settings, truth: Truth = NOMINAL) -> np.ndarray:
+    """The truth's Cm at GP states (n, 8) = [mach, rho, qbar, p, q, r, alpha, de]."""
     x = np.atleast_2d(np.asarray(states, dtype=float))
     if x.shape[1] != len(STATE_COLUMNS):
         raise ValueError(f"states must be (n, 8) {STATE_COLUMNS}, got shape {x.shape}")
-    oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft)
+    oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft, truth)
     return np.array([oracle.cm(row) for row in x])
 
 
@@ -103,6 +108,7 @@ def true_cm_gradient(
     states: np.ndarray,
     settings: Settings,
     dims: tuple[str, ...] = ("alpha_rad", "de_rad", "q_rads"),
+    truth: Truth = NOMINAL,
 ) -> np.ndarray:
     """Central finite differences of the stand-in's true Cm at states (n, 8): (n, len(dims)).
 
@@ -111,7 +117,7 @@ def true_cm_gradient(
     difference quotient of any state near it, as the 1 g trim state at M0.5 is.
     """
     x = np.atleast_2d(np.asarray(states, dtype=float))
-    oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft)
+    oracle = _oracle(settings.flight.initial_fuel_lb, settings.flight.reference_altitude_ft, truth)
     out = np.empty((x.shape[0], len(dims)))
     for i, row in enumerate(x):
         lef = leading_edge_flap_rad(float(row[6]), float(row[0]))

@@ -70,8 +70,10 @@ def make_standin(
     sim_cfg: SimConfig | None = None,
 ) -> StandIn:
     """A stand-in that resumes where the sortie's last recording ended (fuel and Mach).
-    sim_cfg: the stand-in's settings (default: read configs/sim.yaml now)."""
+    sim_cfg: the stand-in's settings (default: read configs/sim.yaml now). The aircraft is the
+    sortie's truth (its truth.yaml; the stock F-16 when nominal)."""
     from ftplan.sim.standin import StandIn
+    from ftplan.sim.truths import sortie_truth
 
     last = last_fuel_and_mach(sortie)
     n = len([s for s in sortie.slots() if s.recorded])
@@ -82,6 +84,7 @@ def make_standin(
         fuel_lb=None if last is None else last[0],
         mach=None if last is None else last[1],
         realtime=realtime,
+        truth=sortie_truth(sortie),
     )
 
 
