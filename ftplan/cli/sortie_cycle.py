@@ -54,6 +54,10 @@ def new(
     ] = "ftplan",
     fuel_budget: FuelBudgetOpt = None,
     fuel_reserve: FuelReserveOpt = None,
+    truth: Annotated[
+        str,
+        typer.Option(help="With --source sim: the stand-in's aerodynamics (configs/truths/)."),
+    ] = "nominal",
     json_out: JsonFlag = False,
 ) -> None:
     """Create a sortie folder with a snapshot of the settings; its first card is baseline 1."""
@@ -64,7 +68,14 @@ def new(
     if source not in ("xplane", "sim"):  # "import" sorties are made by `ftplan import`
         raise SortieError(f"--source: {source!r} is not one of xplane, sim")
     settings = with_fuel_budget(load_settings(config, profile=profile), fuel_budget, fuel_reserve)
-    sortie = Sortie.create(sortie_dir, policy, settings, seed=seed, source=source)
+    aircraft = None
+    if truth != "nominal":
+        if source != "sim":
+            raise SortieError("--truth: only the stand-in (--source sim) has another aircraft")
+        from ftplan.sim.truths import load_truth
+
+        aircraft = load_truth(truth)
+    sortie = Sortie.create(sortie_dir, policy, settings, seed=seed, source=source, truth=aircraft)
     card = next_card(sortie)
     if json_out:
         _print_json(

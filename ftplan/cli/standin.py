@@ -59,6 +59,7 @@ def sim(
     from ftplan.config import load_settings
     from ftplan.cycle import next_card
     from ftplan.sim import serve
+    from ftplan.sim.truths import NOMINAL, sortie_truth
     from ftplan.sortie import Sortie
 
     if replay is not None or map_file is not None:
@@ -69,9 +70,11 @@ def sim(
             sortie = Sortie.load(sortie_dir)
             settings = sortie.settings
             cards = [next_card(sortie).maneuver]
+        truth = sortie_truth(sortie)  # the aircraft the sortie is flown on
     else:
         settings = load_settings(config)
         cards = list(settings.baseline)
+        truth = NOMINAL
     out.print(f"stand-in: flying {len(cards)} card(s), sending to {host}:{port} at {realtime:g}x")
     try:
         serve(
@@ -83,6 +86,7 @@ def sim(
             settings=settings,
             on_event=lambda msg: out.print(msg, markup=False),
             hold_after_s=hold_after,
+            truth=truth,
         )
     except KeyboardInterrupt:
         out.print("stand-in stopped")

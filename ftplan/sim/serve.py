@@ -17,6 +17,7 @@ from ftplan.maneuvers import Maneuver
 from ftplan.sim.sender import XPlaneSender
 from ftplan.sim.simconfig import SimConfig
 from ftplan.sim.standin import Frame, StandIn
+from ftplan.sim.truths import NOMINAL, Truth
 from ftplan.sources.standin import StandInDriver
 
 HOLD_CHUNK_S = 1.0  # holds run in chunks so a stop request is seen within a second
@@ -56,17 +57,18 @@ def serve(
     lead_in_s: float = 10.0,
     hold_after_s: float | None = None,
     stop: threading.Event | None = None,
+    truth: Truth = NOMINAL,
 ) -> int:
     """Fly `cards` on the stand-in, sending X-Plane DATA packets to host:port.
 
     realtime: speed factor (1.0 = real time, 4.0 = four times faster, None = as fast as
     possible). lead_in_s: level flight before the first card (a listener sees a live link).
     hold_after_s: level flight after the last card; None = until stopped. Returns the number
-    of cards flown.
+    of cards flown. truth: the aircraft's pitch aerodynamics (ftplan.sim.truths).
     """
     settings = settings if settings is not None else load_settings()
     stop = stop if stop is not None else threading.Event()
-    standin = StandIn(settings, sim_cfg, seed=seed, realtime=realtime)
+    standin = StandIn(settings, sim_cfg, seed=seed, realtime=realtime, truth=truth)
     flown = 0
     with XPlaneSender(host, port) as sender, _sigterm_as_interrupt():
 

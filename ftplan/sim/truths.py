@@ -106,14 +106,14 @@ def truth_names() -> list[str]:
     return [NOMINAL.name, *[n for n in names if n != NOMINAL.name]]
 
 
-def load_truth(name: str) -> Truth:
+def load_truth(name: str, option: str = "--truth") -> Truth:
     """A zoo member by name (configs/truths/NAME.yaml; `nominal` is built in)."""
     if name == NOMINAL.name:
         return NOMINAL
     path = TRUTH_DIR / f"{name}.yaml"
     if not _NAME_RE.match(name) or not path.is_file():
         raise ConfigError(
-            f"--truths: unknown truth {name!r}: choose from {', '.join(truth_names())}"
+            f"{option}: unknown truth {name!r}: choose from {', '.join(truth_names())}"
         )
     t = truth_from_mapping(read_yaml(path), path)
     if t.name != name:
@@ -126,7 +126,7 @@ def parse_truths(text: str) -> list[Truth]:
     names = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
     if not names:
         raise ConfigError(f"--truths: none given: choose from {', '.join(truth_names())}")
-    return [load_truth(n) for n in names]
+    return [load_truth(n, "--truths") for n in names]
 
 
 def write_snapshot(folder: Path, truth: Truth) -> None:
