@@ -199,3 +199,38 @@ def test_campaign_jobs_cross_truths(tmp_path):
     assert set(map(frozenset, seeds.values())) == {frozenset({9100, 9101})}
     plain = jobs_for(tmp_path, ["fixed"], 1, 0, None, 1)  # without --truths: names as before
     assert [Path(j.path).name for j in plain] == ["ftplan-fixed-00"] and plain[0].truth is None
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(400)
+def test_campaign_over_truths_end_to_end(tmp_path):
+    """campaign --truths flies each cell on each truth, the report groups by truth, and each
+    sortie's stored grid truth (what its true RMSE and coverage are scored on) is its own."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ftplan.cli import app
+    from ftplan.sim.truth import true_cm
+    from ftplan.sortie import Sortie
+
+    out = tmp_path / "zoo"
+    args = ["campaign", str(out), "--truths", "nominal,cm0-plus", "--policies", "fixed",
+            "--runs", "1", "--planner-maneuvers", "1", "--workers", "2", "--json"]  # fmt: skip
+    r = CliRunner().invoke(app, args, catch_exceptions=False)
+    assert r.exit_code == 0, r.stdout + r.stderr
+    rep = json.loads(r.stdout)
+    assert set(rep["policies"]) == {"ftplan/fixed", "ftplan on cm0-plus/fixed"}
+    by_truth = {s["truth"]: s for s in rep["sorties"]}
+    assert by_truth["cm0-plus"]["name"] == "ftplan-cm0-plus-fixed-00"
+    for name, s in by_truth.items():
+        sortie = Sortie.load(out / s["name"])
+        assert sortie.truth_name == name
+        state = sortie.model.load()
+        other = "nominal" if name == "cm0-plus" else "cm0-plus"
+        own = true_cm(state.grid, sortie.settings, load_truth(name))
+        assert np.allclose(state.true_cm, own)  # the stored grid truth is its own
+        wrong = true_cm(state.grid, sortie.settings, load_truth(other))
+        assert np.abs(own - wrong).mean() == pytest.approx(0.01, abs=1e-9)
+    r2 = CliRunner().invoke(app, ["report", str(out), "--json"], catch_exceptions=False)
+    assert json.loads(r2.stdout)["policies"] == rep["policies"]
