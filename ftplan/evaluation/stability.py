@@ -21,6 +21,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ftplan.belief.derivatives import posterior_gradient
+from ftplan.belief.trend import trend_coefficients
 from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.core.errors import SortieError
 from ftplan.core.threads import one_blas_thread
@@ -31,6 +32,7 @@ if TYPE_CHECKING:
     from ftplan.aero import AeroModels
     from ftplan.belief.gp import GPBelief
     from ftplan.settings import Settings
+    from ftplan.sim.truths import Truth
     from ftplan.sortie.folder import Sortie
 
 DIMS = ("alpha_rad", "de_rad", "q_rads")
@@ -65,9 +67,10 @@ def derivative_table(
     belief: GPBelief,
     models: AeroModels,
     settings: Settings,
-    truth: bool = False,
+    truth: Truth | None = None,
 ) -> dict[str, Any]:
-    """Rows per Mach: trim state, mean and sigma of each quantity, and the truth if asked."""
+    """Rows per Mach: trim state, mean and sigma of each quantity, and the truth's if given
+    (the stand-in's aerodynamics the sortie flew, ftplan.sim.truths)."""
     states = trim_line(settings, models)
     mean, var = posterior_gradient(belief, states, DIMS)
     sd = np.sqrt(var)
@@ -80,10 +83,10 @@ def derivative_table(
         "static_margin": (-mean[:, 0] / cla, sd[:, 0] / cla),
     }
     true = None
-    if truth:
+    if truth is not None:
         from ftplan.sim.truth import true_cm_gradient  # JSBSim only for stand-in sorties
 
-        g = true_cm_gradient(states, settings, DIMS)
+        g = true_cm_gradient(states, settings, DIMS, truth)
         true = {
             "cm_alpha": g[:, 0],
             "cm_de": g[:, 1],
@@ -142,9 +145,11 @@ def sortie_derivatives(sortie: Sortie) -> dict[str, Any]:
 
     state = sortie.model.load()
     # fit-baseline stores the grid truth only when every maneuver was flown on the stand-in
-    truth = state.true_cm is not None
-    from ftplan.belief.trend import trend_coefficients
+    truth = None
+    if state.true_cm is not None:
+        from ftplan.sim.truths import sortie_truth  # JSBSim only for stand-in sorties
 
+        truth = sortie_truth(sortie)
     out = {
         "sortie": sortie.path.name,
         **derivative_table(state.belief, state.models, sortie.settings, truth=truth),
