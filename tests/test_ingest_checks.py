@@ -17,8 +17,8 @@ from ftplan import cycle as wf
 from ftplan.cli import app
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.profile import commanded_g, duration_s
+from ftplan.settings.aircraft import AircraftLimits
 from ftplan.settings.limits import check_card, check_maneuver
-from ftplan.settings.types import AircraftLimits
 from ftplan.sortie.folder import Sortie
 from ftplan.telemetry.channels import CHANNEL_NAMES, empty_frame
 

@@ -25,8 +25,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ftplan.aero.authority import load_factor_reach
+from ftplan.settings.aircraft import AircraftLimits
 from ftplan.settings.limits import check_maneuver
-from ftplan.settings.types import AircraftLimits
 
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels

@@ -17,7 +17,8 @@ from typing import Any
 
 from ftplan.core.errors import ConfigError
 from ftplan.maneuvers.card import Maneuver
-from ftplan.settings.types import ActionSpace, AircraftLimits, Settings
+from ftplan.settings.aircraft import AircraftLimits
+from ftplan.settings.types import ActionSpace, Settings
 
 _TOL = 1e-9
 

@@ -16,6 +16,7 @@ from typing import Any
 from ftplan.core.boundedio import clip
 from ftplan.core.errors import ConfigError
 from ftplan.core.state import STATE_NAMES
+from ftplan.settings.aircraft import Aircraft, Envelope, Inertia, LoadLimits, PitchAuthority
 from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints, value_range
 from ftplan.settings.types import (
@@ -27,22 +28,17 @@ from ftplan.settings.types import (
     GP_TRENDS,
     LENGTH_SCALE_PRIORS,
     ActionSpace,
-    Aircraft,
     CostModelSettings,
-    Envelope,
     EvaluationGrid,
     FeasibilitySettings,
     Flight,
     FuelBudget,
     GPSettings,
     GreedySettings,
-    Inertia,
     LiftModelSettings,
-    LoadLimits,
     LookaheadSettings,
     MCTSSettings,
     MeanCoefficients,
-    PitchAuthority,
     Prune,
     RewardSettings,
     Settings,

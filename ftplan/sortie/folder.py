@@ -11,12 +11,11 @@ Layout (documented for users in sorties/README.md):
         recording.yaml       how the recording ended (frames, duration, source)
         debrief.yaml         written by update
         discarded/           recordings moved aside by --force / discard
-    model/, plans/NN/        owned by ftplan.store.ModelStore (sortie.model)
+    model/, plans/NN/        owned by sortie/store.py's ModelStore (sortie.model)
     end.yaml                 fuel-budgeted sorties: why planning stopped (budget spent)
 
 The phase (which command comes next) is derived from what is on disk, so a folder left by a
-killed process is still loadable and tells what to do next. Every write is atomic (temp file,
-fsync, os.replace: ftplan.fileio).
+killed process is still loadable and tells what to do next. Writes are atomic (core/fileio).
 """
 
 from __future__ import annotations
@@ -35,8 +34,8 @@ from ftplan.core.boundedio import clip
 from ftplan.core.errors import ConfigError, SortieError
 from ftplan.core.fileio import atomic_write_yaml, now_iso, read_mapping
 from ftplan.settings import Settings, build, load_settings
+from ftplan.settings.aircraft import AircraftLimits
 from ftplan.settings.limits import check_card
-from ftplan.settings.types import AircraftLimits
 from ftplan.sortie.debrief import Debrief
 from ftplan.sortie.eventlog import append_event, read_events
 from ftplan.sortie.lock import LOCK_FILE

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ftplan.core import atmosphere as atm
-from ftplan.settings.types import AircraftLimits
+from ftplan.settings.aircraft import AircraftLimits
 from ftplan.telemetry.channels import REQUIRED_CHANNELS
 
 if TYPE_CHECKING:
