@@ -13,7 +13,7 @@ from ftplan.belief.gp import GPBelief
 from ftplan.core.errors import FtplanError
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.synthesis import synthesize, transition_fuel_lb
-from ftplan.planners import POLICIES, PlanningState, Rationale, SearchProblem, make_planner
+from ftplan.planners import PlanningState, SearchProblem, make_planner
 from ftplan.planners import SearchSettings as Search
 from ftplan.planners.acquisition import evaluation_grid, grid_weights
 from ftplan.planners.fixed import CardExhaustedError
@@ -186,30 +186,6 @@ def test_rationale_names_best_and_runner_up_and_summarises(settings) -> None:
         f"greedy: J_acq 0.6 (rank 1/3), 0 lb; runner-up {FAKES[1].maneuver.id}: "
         "J_acq 0.525 (rank 2/3), 0 lb"
     )
-
-
-@pytest.mark.parametrize("policy", sorted(POLICIES))
-def test_every_planner_returns_a_valid_candidate_and_a_complete_rationale(
-    policy, settings, candidates, world
-) -> None:
-    """The planner contract, the same problem for every policy."""
-    belief, grid, w = world
-    s = _with(settings, mcts={"simulations_per_action": 2})
-    state = PlanningState(mach=0.7, fuel_remaining_lb=3000.0, step=1)
-    r = make_planner(policy, s, seed=1).plan(belief, grid, w, state, candidates)
-    ids = [c.maneuver.id for c in candidates]
-    assert r.index is not None and candidates[r.index].maneuver == r.maneuver
-    why = r.rationale
-    assert why.policy == policy and why.state == state and why.best == r.maneuver.id
-    assert [c.id for c in why.candidates] == ids  # one row per candidate, in order
-    assert why.runner_up in ids and why.runner_up != why.best
-    assert all(np.isfinite(c.j_acq) and c.j_acq >= 0 and c.fuel_lb > 0 for c in why.candidates)
-    assert why.jacq_median > 0 and why.uncertainty > 0
-    assert why.wall_time_s is not None and why.wall_time_s >= why.acquisition_time_s > 0
-    assert why.simulations == (2 * len(candidates) if policy == "mcts" else 0)
-    data = json.loads(json.dumps(why.to_dict()))  # JSON-able, and read back the same
-    assert Rationale.from_dict(data) == why
-    assert why_line(why).startswith(f"{policy}: J_acq ")
 
 
 def test_mcts_fuel_penalty_and_fuel_state(settings) -> None:

@@ -1,5 +1,5 @@
-"""One contract over both telemetry sources (X-Plane listener, stand-in), over real loopback UDP:
-frames arrive as they come, the recording of a card closes into the sortie, drops are counted."""
+"""The telemetry-source contract (TelemetrySourceContract, one subclass per source: X-Plane's
+listener, the stand-in) over real loopback UDP, and the stand-in driver's legs."""
 
 from __future__ import annotations
 
@@ -54,42 +54,70 @@ def _junk(port: int) -> None:
         s.sendto(b"not an X-Plane packet", ("127.0.0.1", port))
 
 
-@pytest.mark.parametrize("kind", ["xplane", "sim"])
-def test_every_source_records_a_card_and_counts_drops(kind, tmp_path, settings) -> None:
-    sortie = Sortie.create(tmp_path / kind, "fixed", settings, source=kind)
-    standin = make_standin(sortie)
-    player = None
-    source: TelemetrySource
-    if kind == "xplane":
-        frames: list[dict[str, float]] = []
-        standin.fly(settings.baseline[0], frames.append)
-        player = _FakeXPlane(frames)
-        source = XPlaneSource("127.0.0.1", 0, poll_s=0.05, aircraft=settings.aircraft)
-    else:
-        source = StandInSource(standin)
-    seen: list[dict[str, float]] = []
-    with source:
-        source.subscribe(seen.append)
-        _junk(source.port)
-        if player is not None:
-            player.start(source.port)
-        try:
-            summary = source.record_card(sortie, limit_s=0.5)
-        finally:
+class TelemetrySourceContract:
+    """What every telemetry source promises `ftplan fly` and the cockpit, over real loopback UDP:
+    frames reach the subscribers as they come, the card's recording closes into the sortie
+    (recording.yaml, the card awaits update), a junk datagram is dropped and counted by reason.
+    A new source gets the whole contract by subclassing and saying how it is made."""
+
+    kind: str = ""
+    reason: str = ""  # how its recording of a card ends with limit_s=0.5
+
+    def make_source(self, sortie: Sortie, settings) -> tuple[TelemetrySource, _FakeXPlane | None]:
+        raise NotImplementedError
+
+    @pytest.fixture
+    def recorded(self, tmp_path, settings):
+        sortie = Sortie.create(tmp_path / self.kind, "fixed", settings, source=self.kind)
+        source, player = self.make_source(sortie, settings)
+        seen: list[dict[str, float]] = []
+        with source:
+            source.subscribe(seen.append)
+            _junk(source.port)
             if player is not None:
-                player.stop()
-        link = source.link()
-    # frames arrived as they came, and the recording holds them
-    assert len(seen) >= summary.frames > 20
-    slot = sortie.slots()[0]
-    assert len(read_telemetry(slot.telemetry_path)) == summary.frames
-    # the recording closed: recording.yaml written, the card awaits update
-    assert read_mapping(slot.recording_path)["source"] == kind == summary.source
-    assert summary.reason == ("duration" if kind == "xplane" else "complete")
-    assert Sortie.load(sortie.path).phase is Phase.UPDATE
-    # the junk datagram is counted as a drop, by reason
-    assert link.dropped == 1 and sum(link.drops.values()) == 1
-    assert link.frames >= len(seen)
+                player.start(source.port)
+            try:
+                summary = source.record_card(sortie, limit_s=0.5)
+            finally:
+                if player is not None:
+                    player.stop()
+            link = source.link()
+        return sortie, summary, seen, link
+
+    def test_frames_arrive_as_they_come_and_are_recorded(self, recorded) -> None:
+        sortie, summary, seen, _ = recorded
+        assert len(seen) >= summary.frames > 20
+        slot = sortie.slots()[0]
+        assert len(read_telemetry(slot.telemetry_path)) == summary.frames
+
+    def test_the_recording_closes_into_the_sortie(self, recorded) -> None:
+        sortie, summary, _, _ = recorded
+        slot = sortie.slots()[0]
+        assert read_mapping(slot.recording_path)["source"] == self.kind == summary.source
+        assert summary.reason == self.reason
+        assert Sortie.load(sortie.path).phase is Phase.UPDATE
+
+    def test_a_junk_datagram_is_dropped_and_counted(self, recorded) -> None:
+        _, _, seen, link = recorded
+        assert link.dropped == 1 and sum(link.drops.values()) == 1
+        assert link.frames >= len(seen)
+
+
+class TestXPlaneSource(TelemetrySourceContract):
+    kind, reason = "xplane", "duration"  # X-Plane streams until told to stop
+
+    def make_source(self, sortie, settings):
+        frames: list[dict[str, float]] = []
+        make_standin(sortie).fly(settings.baseline[0], frames.append)
+        source = XPlaneSource("127.0.0.1", 0, poll_s=0.05, aircraft=settings.aircraft)
+        return source, _FakeXPlane(frames)
+
+
+class TestStandInSource(TelemetrySourceContract):
+    kind, reason = "sim", "complete"  # the stand-in flies the card to its end
+
+    def make_source(self, sortie, settings):
+        return StandInSource(make_standin(sortie)), None
 
 
 class _ScriptedStandIn:
