@@ -41,6 +41,22 @@ def candidates(settings, models) -> list[Candidate]:
     return [synthesize(m, models, settings) for m in action_space(settings.action_space)]
 
 
+@pytest.fixture(scope="session")
+def world(settings, models):
+    """A planning problem: a GP on the baseline's synthesized states (noisy), the evaluation
+    grid and its weights."""
+    import numpy as np
+
+    from ftplan.belief.gp import GPBelief
+    from ftplan.planners.acquisition import evaluation_grid, grid_weights
+
+    rng = np.random.default_rng(3)
+    x = np.vstack([synthesize(m, models, settings).states for m in settings.baseline])
+    x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
+    belief = GPBelief.from_settings(x, rng.normal(0, 0.02, len(x)), settings, np.full(8, 0.3), 1e-3)
+    return belief, evaluation_grid(settings, models), grid_weights(settings)
+
+
 T38_EXTRACT = Path(__file__).resolve().parent / "samples" / "t38" / "rollercoasters_extract.csv"
 T38_MAP = Path(__file__).resolve().parents[1] / "configs" / "import" / "t38-tps.yaml"
 

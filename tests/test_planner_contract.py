@@ -9,22 +9,9 @@ import json
 import numpy as np
 import pytest
 
-from ftplan.belief.gp import GPBelief
-from ftplan.maneuvers.synthesis import synthesize
 from ftplan.planners import POLICIES, PlanningState, Rationale, make_planner
-from ftplan.planners.acquisition import evaluation_grid, grid_weights
 from ftplan.planners.base import NoFeasibleActionError
 from ftplan.presentation.why import why_line
-
-
-@pytest.fixture(scope="module")
-def world(settings, models):
-    """A belief on the baseline's synthesized states (noisy), the grid and its weights."""
-    rng = np.random.default_rng(3)
-    x = np.vstack([synthesize(m, models, settings).states for m in settings.baseline])
-    x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
-    belief = GPBelief.from_settings(x, rng.normal(0, 0.02, len(x)), settings, np.full(8, 0.3), 1e-3)
-    return belief, evaluation_grid(settings, models), grid_weights(settings)
 
 
 class PlannerContract:

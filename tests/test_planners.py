@@ -9,13 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from ftplan.belief.gp import GPBelief
 from ftplan.core.errors import FtplanError
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.synthesis import synthesize, transition_fuel_lb
 from ftplan.planners import PlanningState, SearchProblem, make_planner
 from ftplan.planners import SearchSettings as Search
-from ftplan.planners.acquisition import evaluation_grid, grid_weights
 from ftplan.planners.fixed import CardExhaustedError
 from ftplan.planners.mcts import PROGRESS_EVERY
 from ftplan.presentation import why_line
@@ -27,15 +25,6 @@ def _with(settings, **blocks):
         settings,
         **{k: dataclasses.replace(getattr(settings, k), **v) for k, v in blocks.items()},
     )
-
-
-@pytest.fixture(scope="module")
-def world(settings, models):
-    rng = np.random.default_rng(3)
-    x = np.vstack([synthesize(m, models, settings).states for m in settings.baseline])
-    x = x + rng.normal(0, 1, x.shape) * [0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002]
-    belief = GPBelief.from_settings(x, rng.normal(0, 0.02, len(x)), settings, np.full(8, 0.3), 1e-3)
-    return belief, evaluation_grid(settings, models), grid_weights(settings)
 
 
 def _hand_built(settings) -> SearchProblem:

@@ -1,52 +1,61 @@
 """Typed settings from configs/*.yaml: the shipped method (configs/ftplan.yaml) as the base,
 profiles (configs/profiles/*.yaml) as overlays.
 
-types: one frozen dataclass per YAML block; typedyaml: YAML -> dataclass with type and range
-checks; limits: the aircraft's envelope and card checks; load: reading, merging, semantic checks.
+types: one frozen dataclass per YAML block (aircraft: the aircraft's); typedyaml: YAML ->
+dataclass with type and range checks; limits: the aircraft's envelope and card checks; load:
+reading, merging, semantic checks.
 """
 
+from ftplan.settings.aircraft import (
+    Aircraft,
+    Envelope,
+    Inertia,
+    LoadLimits,
+    PitchAuthority,
+)
 from ftplan.settings.load import (
-    BASE_PROFILE,
     CONFIG_DIR,
     DEFAULT_CONFIG,
     DEFAULT_PROFILE,
-    GP_OPTIMIZERS,
-    GP_REFITS,
-    GP_SCALINGS,
-    LENGTH_SCALE_PRIORS,
     PROFILE_DIR,
     RETIRED_KEYS,
-    ActionSpace,
-    Aircraft,
-    CostModelSettings,
-    Envelope,
-    EvaluationGrid,
-    FeasibilitySettings,
-    Flight,
-    FuelBudget,
-    GPSettings,
-    GreedySettings,
-    Inertia,
-    LiftModelSettings,
-    LoadLimits,
-    LookaheadSettings,
-    MCTSSettings,
-    MeanCoefficients,
-    PitchAuthority,
-    Prune,
-    RewardSettings,
-    Settings,
-    Span,
-    build,
     deep_merge,
     load_settings,
     parse_profiles,
     profile_names,
     profile_overlay,
     profile_path,
+    with_fuel_budget,
+)
+from ftplan.settings.typedyaml import (
+    build,
     read_yaml,
     value_range,
-    with_fuel_budget,
+)
+from ftplan.settings.types import (
+    BASE_PROFILE,
+    GP_NOISE_MODELS,
+    GP_OPTIMIZERS,
+    GP_REFITS,
+    GP_SCALINGS,
+    GP_TRENDS,
+    LENGTH_SCALE_PRIORS,
+    ActionSpace,
+    CostModelSettings,
+    EvaluationGrid,
+    FeasibilitySettings,
+    Flight,
+    FuelBudget,
+    GPSettings,
+    GreedySettings,
+    LiftModelSettings,
+    LookaheadSettings,
+    MCTSSettings,
+    MeanCoefficients,
+    Prune,
+    RewardSettings,
+    Settings,
+    Span,
 )
 
 __all__ = [
@@ -54,9 +63,11 @@ __all__ = [
     "CONFIG_DIR",
     "DEFAULT_CONFIG",
     "DEFAULT_PROFILE",
+    "GP_NOISE_MODELS",
     "GP_OPTIMIZERS",
     "GP_REFITS",
     "GP_SCALINGS",
+    "GP_TRENDS",
     "LENGTH_SCALE_PRIORS",
     "PROFILE_DIR",
     "RETIRED_KEYS",

@@ -16,81 +16,18 @@ from typing import Any
 from ftplan.core.boundedio import clip
 from ftplan.core.errors import ConfigError
 from ftplan.core.state import STATE_NAMES
-from ftplan.settings.aircraft import Aircraft, Envelope, Inertia, LoadLimits, PitchAuthority
+from ftplan.settings.aircraft import Envelope, PitchAuthority
 from ftplan.settings.limits import check_settings_limits
-from ftplan.settings.typedyaml import build, read_yaml, type_hints, value_range
+from ftplan.settings.typedyaml import build, read_yaml, type_hints
 from ftplan.settings.types import (
-    BASE_PROFILE,
     GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
     GP_SCALINGS,
     GP_TRENDS,
     LENGTH_SCALE_PRIORS,
-    ActionSpace,
-    CostModelSettings,
-    EvaluationGrid,
-    FeasibilitySettings,
-    Flight,
-    FuelBudget,
-    GPSettings,
-    GreedySettings,
-    LiftModelSettings,
-    LookaheadSettings,
-    MCTSSettings,
-    MeanCoefficients,
-    Prune,
-    RewardSettings,
     Settings,
-    Span,
 )
-
-# the settings types and the builder, re-exported by the face (`from ftplan.settings import X`)
-__all__ = [
-    "BASE_PROFILE",
-    "CONFIG_DIR",
-    "DEFAULT_CONFIG",
-    "DEFAULT_PROFILE",
-    "GP_OPTIMIZERS",
-    "GP_REFITS",
-    "GP_NOISE_MODELS",
-    "GP_SCALINGS",
-    "GP_TRENDS",
-    "LENGTH_SCALE_PRIORS",
-    "PROFILE_DIR",
-    "RETIRED_KEYS",
-    "ActionSpace",
-    "Aircraft",
-    "CostModelSettings",
-    "Envelope",
-    "EvaluationGrid",
-    "FeasibilitySettings",
-    "Flight",
-    "FuelBudget",
-    "GPSettings",
-    "GreedySettings",
-    "Inertia",
-    "LiftModelSettings",
-    "LoadLimits",
-    "LookaheadSettings",
-    "MCTSSettings",
-    "MeanCoefficients",
-    "PitchAuthority",
-    "Prune",
-    "RewardSettings",
-    "Settings",
-    "Span",
-    "build",
-    "deep_merge",
-    "load_settings",
-    "parse_profiles",
-    "profile_names",
-    "profile_overlay",
-    "profile_path",
-    "read_yaml",
-    "value_range",
-    "with_fuel_budget",
-]
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ftplan.yaml"
