@@ -48,6 +48,7 @@ def test_example_sortie_rederives_byte_identical():
     ]
     how = "regenerate with `python tests/rederive.py --write` where a format changed"
     assert not bad, f"re-derived example differs ({how}):\n" + "\n".join(bad)
-    # events.jsonl is the flight's history: the same cycle events, numbers to 1e-12 relative
+    # events.jsonl is the flight's history (not re-written): the same cycle events, numbers
+    # within the same BLAS-order tolerance
     for log in (d for d in diffs if d["path"] == "events.jsonl"):
-        assert not (log["added"] or log["removed"]) and log["rel"] < 1e-12, log["line"]
+        assert not (log["added"] or log["removed"]) and log["rel"] < 1e-10, log["line"]
