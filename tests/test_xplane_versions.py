@@ -19,6 +19,7 @@ import pytest
 
 from ftplan.telemetry.beacon import BeaconError, find_xplane, parse_beacon
 from ftplan.telemetry.listener import Listener
+from ftplan.telemetry.xpevidence import LAYOUT_DATAGRAMS, MISFIT_DATAGRAMS
 from ftplan.telemetry.xplane import (
     decode_data,
     decode_rref,
@@ -203,14 +204,18 @@ def test_listener_refuses_xp12_packets_with_the_11_map_and_publishes_nothing() -
     with tx, Listener(LOOP, 0, selector=MapSelector("11"), poll_s=0.05) as lis:
         got: list[dict] = []
         lis.subscribe(got.append)
-        for _ in range(3):
+        t_end = time.monotonic() + 10.0
+        while lis.refused is None and time.monotonic() < t_end:  # sustained: >= 5 over >= 1 s
             tx.sendto(xp12_packet(), (LOOP, lis.port))
-        _drain_until(lis, lambda: lis.link().drops.get("map_mismatch", 0) >= 3)
+            time.sleep(0.05)
+        sent = lis.link().datagrams
         # a fitting XP11 packet after the refusal is refused too: the map is wrong for this sim
         tx.sendto(xp11_packet(), (LOOP, lis.port))
-        _drain_until(lis, lambda: lis.link().drops.get("map_mismatch", 0) >= 4)
+        _drain_until(lis, lambda: lis.link().datagrams == sent + 1)
         link = lis.link()
-    assert got == [] and link.frames == 0 and link.drops == {"map_mismatch": 4}
+    assert got == [] and link.frames == 0 and set(link.drops) == {"unknown_row", "map_mismatch"}
+    # every XP12 packet before the refusal was one odd datagram (row 151 is not on 11)
+    assert link.drops["unknown_row"] >= MISFIT_DATAGRAMS - 1 and link.drops["map_mismatch"] >= 2
     assert lis.refused is not None and "--xplane 12" in lis.refused
     assert link.summary().startswith("refused: ") and "\n" not in link.summary()
 
@@ -264,23 +269,42 @@ def test_auto_asks_the_version_over_rref_then_decodes_with_that_map(internal, ve
     assert (0, VERSION_INDEX, VERSION_DATAREF) in [r[:3] for r in xp.requests]  # query cancelled
 
 
-def test_auto_without_a_version_reply_is_refused_in_one_line() -> None:
+def _auto_without_reply(packet: bytes) -> tuple[MapSelector, Listener, list[dict]]:
+    """Send `packet` at 20 Hz to an auto listener whose version query nobody answers."""
     xp = FakeXPlane()  # never answers
     maps = {v: dataclasses.replace(xplane_map(v), command_port=xp.port) for v in (11, 12)}
     sel = MapSelector("auto", maps=maps, timeout_s=0.4)
+    got: list[dict] = []
     try:
         with Listener(LOOP, 0, selector=sel, poll_s=0.05) as lis:
-            got: list[dict] = []
             lis.subscribe(got.append)
-            t_end = time.monotonic() + 3.0
-            while time.monotonic() < t_end and lis.refused is None:
-                xp.sock.sendto(xp11_packet(), (LOOP, lis.port))
+            t_end = time.monotonic() + 5.0
+            while time.monotonic() < t_end and lis.refused is None and len(got) < 3:
+                xp.sock.sendto(packet, (LOOP, lis.port))
                 time.sleep(0.05)
     finally:
         xp.close()
+    return sel, lis, got
+
+
+def test_auto_without_a_version_reply_and_no_layout_shown_is_refused_in_one_line() -> None:
+    # rows 4, 16, 18 read alike on both maps and carry no atmosphere row: nothing proves one
+    sel, lis, got = _auto_without_reply(b"DATA*" + rec(4, 0.7) + rec(16, 0.1) + rec(18, 5.0))
     assert got == [] and lis.refused is not None
     assert "no reply" in lis.refused and "--xplane 11 or 12" in lis.refused
-    assert "\n" not in lis.refused
+    assert "\n" not in lis.refused and sel.cfg is None
+
+
+@pytest.mark.parametrize("version", [11, 12])
+def test_auto_without_a_version_reply_takes_the_layout_the_rows_prove(version) -> None:
+    """Issue 25 item 7: a DATA-only stream (the README's tick-rows recipe) with nobody answering
+    the version query is decoded with the map whose atmosphere row agrees with the airspeed."""
+    sel, lis, got = _auto_without_reply(xp11_packet() if version == 11 else xp12_packet())
+    assert lis.refused is None and sel.cfg is not None and sel.cfg.version == version
+    assert sel.note is not None and "no reply" in sel.note and f"X-Plane {version}" in sel.note
+    assert len(got) >= 1 and lis.link().drops.get("awaiting_version", 0) >= LAYOUT_DATAGRAMS
+    assert got[-1]["q_rads"] == pytest.approx(STATE["q_rads"], rel=1e-6)  # the right row 16
+    assert got[-1]["qbar_psf"] == pytest.approx(STATE["qbar_psf"], rel=1e-5)
 
 
 def test_explicit_version_contradicted_by_the_simulator_is_refused() -> None:

@@ -2,21 +2,20 @@
 
 One background thread reads the socket with a timeout, so a silent simulator never hangs
 it; bad datagrams are dropped and counted by reason; socket errors are logged and survived.
-Frames go to subscribed callbacks (called on the listener thread) and to a bounded queue.
+Frames go to subscribed callbacks (called on the listener thread) and to a bounded queue
+(telemetry/fanout.py).
 
-``time_s`` is the receive time on a monotonic clock, relative to ``start()``. With
-``clock="sender"`` it follows the sender's ``sim_time_s`` instead (a stand-in running faster
-than real time keeps its true time steps), re-anchored if the sender's clock jumps back.
-
-With a ``MapSelector`` (``--xplane 11|12|auto``) every DATA packet is checked against the
-chosen X-Plane version's map and a misfit is refused, never published; in auto mode the
-version is asked over RREF first (telemetry/xpversion.py, telemetry/rref.py).
+The parts, one job each: the socket and allow-list (telemetry/udp.py), one datagram to its
+channels (telemetry/datagram.py, with the `--xplane` MapSelector of telemetry/xpversion.py),
+the first frames held until the stream's complete channel set is known (telemetry/settle.py),
+the plausibility gate (telemetry/plausibility.py), ``time_s`` (telemetry/stamp.py: receive
+time since ``start()``, or with ``clock="sender"`` the sender's ``sim_time_s``), RREF
+subscriptions and the version query (telemetry/rref.py), link health (telemetry/link.py).
 """
 
 from __future__ import annotations
 
 import contextlib
-import errno
 import logging
 import math
 import queue
@@ -26,32 +25,25 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 
-from ftplan.errors import FtplanError
 from ftplan.telemetry.channels import Frame, empty_frame
+from ftplan.telemetry.datagram import DatagramDecoder, Decoded
+from ftplan.telemetry.fanout import FrameCallback, FrameFanout
 from ftplan.telemetry.link import LinkMonitor, LinkState
-from ftplan.telemetry.plausibility import PlausibilityGate
+from ftplan.telemetry.plausibility import PlausibilityGate, sent_required
 from ftplan.telemetry.rref import RrefClient
-from ftplan.telemetry.xplane import (
-    DATA_HEADER,
-    RREF_HEADER,
-    PacketError,
-    XPlaneConfig,
-    decode_data,
-    decode_rref,
-    default_config,
-    frame_from_records,
-    frame_from_rref,
-)
-from ftplan.telemetry.xpversion import VERSION_INDEX, MapSelector
+from ftplan.telemetry.settle import StreamSettler
+from ftplan.telemetry.stamp import FrameClock
+from ftplan.telemetry.udp import ListenerError, bind_udp, open_to_all_warning, resolve_allow_list
+from ftplan.telemetry.xplane import PacketError, XPlaneConfig
+from ftplan.telemetry.xpversion import MapSelector
+
+__all__ = ["DEFAULT_PORT", "FrameCallback", "Listener", "ListenerError", "open_to_all_warning"]
 
 log = logging.getLogger("ftplan.telemetry")
 
 DEFAULT_PORT = 49003
-FrameCallback = Callable[[Frame], None]
 
-
-class ListenerError(FtplanError):
-    """The listener cannot start (port in use, bad address, unknown allow-list host)."""
+Held = tuple[Frame, float, Decoded]  # a frame, its receive time, what it was decoded from
 
 
 class Listener:
@@ -64,7 +56,8 @@ class Listener:
     "rref_unsubscribed" (nobody asked for it: a stray or hostile sender; the version reply
     to our own query still counts). selector: the `--xplane` choice (checks DATA against the
     version's map; cfg is then the selector's map). gate: frames it finds implausible are
-    dropped and counted by its reason (``implausible_<channel>``); None: no physical check.
+    dropped and counted by its reason (``implausible_<channel>``, ``incomplete_frame``: the
+    first frames wait until the stream's channel set is settled); None: no physical check.
     """
 
     def __init__(
@@ -86,50 +79,41 @@ class Listener:
         resubscribe_s: float = 2.0,
         gate: PlausibilityGate | None = None,
     ) -> None:
-        if clock not in ("receive", "sender"):
-            raise ValueError("clock must be 'receive' or 'sender'")
+        self._clock = FrameClock(clock)
         self.host = host
-        self._cfg = cfg or default_config()
         self.selector = selector
         # An empty list (a CLI option given no value) means no restriction, not "nobody".
         self.allow_from = tuple(allow_from or ()) or None
-        self.clock = clock
         self.rref_to = rref_to
         self.poll_s = poll_s
         self.receive_buffer_bytes = receive_buffer_bytes
         self.gate = gate
         self._requested_port = port
+        self._decoder = DatagramDecoder(cfg, selector, rref_to)
+        self._settler: StreamSettler[Held] = StreamSettler()
         self._monitor = LinkMonitor(stale_after_s, lost_after_s, rate_window_s, port)
-        self._queue: queue.Queue[Frame] = queue.Queue(maxsize=queue_size)
-        self._callbacks: tuple[FrameCallback, ...] = ()
-        self._cb_lock = threading.Lock()
+        self._fanout = FrameFanout(queue_size)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._wake_r: socket.socket | None = None  # stop() -> thread wake-up pair (start())
         self._wake_w: socket.socket | None = None
         self._sock: socket.socket | None = None
         self._allowed: frozenset[str] | None = None
-        self._t0 = 0.0
-        self._sender_offset: float | None = None
-        self._last_sender_t = -math.inf
-        self._last = (0.0, 0.0)  # (time_s, monotonic receive time) of the last frame
-        self._rref_values: dict[int, float] = {}  # latest value of every subscribed index
         self._rref = RrefClient(self._sendto, resubscribe_s)
-        self._data_sender: tuple[str, int] | None = None  # where DATA comes from (version query)
         self._last_frame_at: float | None = None
         self._last_tick = -math.inf
-        self.queue_overflows = 0  # oldest frames discarded because nobody drained the queue
-        self.callback_errors = 0
         self.started_wall: float | None = None  # time.time() at start: time_s 0 on the wall
 
     # ---------------------------------------------------------------- lifecycle
 
     @property
+    def clock(self) -> str:
+        return self._clock.clock
+
+    @property
     def cfg(self) -> XPlaneConfig:
         """The map in use (with a selector still awaiting the version: the X-Plane 11 one)."""
-        if self.selector is not None:
-            return self.selector.cfg or self.selector.maps[11]
-        return self._cfg
+        return self._decoder.cfg
 
     @property
     def refused(self) -> str | None:
@@ -140,6 +124,15 @@ class Listener:
     def resubscriptions(self) -> int:
         """RREF subscriptions sent after the first (the stream went silent)."""
         return max(0, self._rref.subscriptions - 1)
+
+    @property
+    def queue_overflows(self) -> int:
+        """Oldest frames discarded because nobody drained the queue."""
+        return self._fanout.queue_overflows
+
+    @property
+    def callback_errors(self) -> int:
+        return self._fanout.callback_errors
 
     @property
     def port(self) -> int:
@@ -153,43 +146,24 @@ class Listener:
     def start(self) -> Listener:
         if self.running:
             return self
-        self._allowed = self._resolve_allow_list()
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        with contextlib.suppress(OSError):  # a smaller kernel limit only means less headroom
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.receive_buffer_bytes)
-        try:
-            sock.bind((self.host, self._requested_port))
-        except OverflowError:  # Python checks the range itself, before the OS sees it
-            sock.close()
-            raise ListenerError(
-                f"UDP port {self._requested_port}: not a port number (0-65535)"
-            ) from None
-        except OSError as e:
-            sock.close()
-            where = f"UDP port {self._requested_port} on {self.host}"
-            if e.errno == errno.EADDRINUSE:
-                raise ListenerError(
-                    f"{where} is already in use (another ftplan or X-Plane client?): "
-                    "stop it or choose another port with --port"
-                ) from None
-            raise ListenerError(f"cannot listen on {where}: {e.strerror or e}") from None
-        sock.settimeout(self.poll_s)
+        self._allowed = resolve_allow_list(self.allow_from)
+        sock = bind_udp(self.host, self._requested_port, self.receive_buffer_bytes, self.poll_s)
         self._sock = sock
         # stop() writes a byte here so the thread's select wakes at once instead of at the
         # next poll timeout (the stand-in opens a listener per card: 0.2 s each added up)
         self._wake_r, self._wake_w = socket.socketpair()
         self._monitor.port = sock.getsockname()[1]
         self._stop.clear()
-        self._t0 = time.monotonic()
+        t0 = time.monotonic()
         self.started_wall = time.time()
-        self._sender_offset = None
-        self._last_sender_t = -math.inf
-        self._rref_values = {}
+        self._clock.reset(t0)
+        self._decoder.reset()
+        self._settler.reset()
         self._last_frame_at = None
         self._last_tick = -math.inf
         if self.gate is not None:
             self.gate.reset()
-        self._monitor.started(self._t0)
+        self._monitor.started(t0)
         self._thread = threading.Thread(target=self._run, name="ftplan-listener", daemon=True)
         self._thread.start()
         return self
@@ -220,58 +194,29 @@ class Listener:
 
     def subscribe(self, callback: FrameCallback) -> Callable[[], None]:
         """Call `callback(frame)` on the listener thread for every frame; returns unsubscribe."""
-        with self._cb_lock:
-            self._callbacks = (*self._callbacks, callback)
-
-        def unsubscribe() -> None:
-            with self._cb_lock:
-                self._callbacks = tuple(c for c in self._callbacks if c is not callback)
-
-        return unsubscribe
+        return self._fanout.subscribe(callback)
 
     def frames(self) -> queue.Queue[Frame]:
         """The thread-safe queue of frames (bounded; the oldest go first when nobody drains)."""
-        return self._queue
+        return self._fanout.queue
 
     def get(self, timeout: float | None = None) -> Frame | None:
         """The next frame, or None after `timeout` seconds of silence."""
-        try:
-            return self._queue.get(timeout=timeout)
-        except queue.Empty:
-            return None
+        return self._fanout.get(timeout)
 
     def drain(self) -> list[Frame]:
         """Every frame queued so far, oldest first."""
-        out: list[Frame] = []
-        while True:
-            try:
-                out.append(self._queue.get_nowait())
-            except queue.Empty:
-                return out
+        return self._fanout.drain()
 
     def link(self) -> LinkState:
         return self._monitor.state(time.monotonic())
 
     # ---------------------------------------------------------------- thread
 
-    def _resolve_allow_list(self) -> frozenset[str] | None:
-        if self.allow_from is None:
-            return None
-        ips = set()
-        for host in self.allow_from:
-            try:
-                ips.add(socket.gethostbyname(host))
-            except OSError:
-                raise ListenerError(f"allow-from host {host!r} does not resolve") from None
-        return frozenset(ips)
-
     def _run(self) -> None:
         sock = self._sock
         assert sock is not None
-        max_bytes = self.cfg.max_datagram_bytes
-        if self.selector is not None:
-            max_bytes = self.selector.max_datagram_bytes
-        bufsize = max_bytes + 1  # one more byte reveals an oversized datagram
+        bufsize = self._decoder.max_datagram_bytes + 1  # one more byte reveals an oversized one
         while not self._stop.is_set():
             now = time.monotonic()
             if now - self._last_tick >= self.poll_s:
@@ -304,104 +249,55 @@ class Listener:
         if self._allowed is not None and addr[0] not in self._allowed:
             self._monitor.drop("not_allowed")
             return
-        sel = self.selector
-        rref_values = None
         try:
-            if data[:4] == RREF_HEADER:
-                values = decode_rref(data, self.cfg.max_datagram_bytes)
-                if VERSION_INDEX in values and sel is not None:
-                    version = values.pop(VERSION_INDEX)
-                    asked = self.rref_to or self._data_sender
-                    if asked is not None and addr[0] == asked[0]:  # only from whom we asked
-                        sel.on_version(version)
-                if not values:
-                    return  # only the version reply: not telemetry
-                if self.rref_to is None:
-                    self._monitor.drop("rref_unsubscribed")
-                    return
-                if sel is not None and sel.refused is not None:
-                    raise PacketError("map_mismatch", sel.refused)
-                if sel is not None and sel.cfg is None:
-                    raise PacketError("awaiting_version")
-                # RREF sends each dataref on its own schedule: carry the latest values forward
-                # (per index, so averaged datarefs stay averaged), kept once the frame is.
-                rref_values = {**self._rref_values, **values}
-                decoded, ignored = frame_from_rref(rref_values, self.cfg)
-            elif data[:4] == DATA_HEADER or len(data) < 4:
-                records = decode_data(data, self.cfg.max_datagram_bytes)
-                if sel is not None and sel.awaiting_version:
-                    sel.settle_from_rows(records)
-                    if sel.cfg is None:
-                        self._data_sender = (addr[0], sel.command_port)
-                        raise PacketError("awaiting_version")
-                try:
-                    decoded, ignored = frame_from_records(records, self.cfg)
-                except PacketError:
-                    if sel is not None:  # rows of another version say more than "unknown"
-                        sel.check(records, {})
-                    raise
-                if sel is not None:
-                    sel.check(records, decoded)
-            else:
-                raise PacketError("bad_header")
+            decoded = self._decoder.decode(data, addr, now)
         except PacketError as e:
             self._monitor.drop(e.reason)
-            if sel is not None and sel.refused is not None:
-                self._monitor.refuse(sel.refused)
+            if self.refused is not None:
+                self._monitor.refuse(self.refused)
             return
+        if decoded is None:
+            return  # our version query's reply
         frame = empty_frame()
-        frame.update(decoded)
+        frame.update(decoded.channels)
+        if self.gate is not None and not self._settler.settled:
+            why = self.gate.out_of_bounds(frame)  # nonsense does not get to shape the stream
+            if why is not None:
+                self._monitor.drop(why)
+                return
+            self._release(*self._settler.hold((frame, now, decoded), sent_required(frame), now))
+            return
+        self._accept(frame, now, decoded)
+
+    def _release(self, expected: set[str], held: list[Held]) -> None:
+        """The stream's channel set is settled: judge the held frames against it, in order."""
+        if not held:
+            return
+        assert self.gate is not None
+        self.gate.expect(expected)
+        for frame, now, decoded in held:
+            self._accept(frame, now, decoded)
+
+    def _accept(self, frame: Frame, now: float, decoded: Decoded) -> None:
         # before the clock and the RREF carry-forward see it: a refused frame changes nothing
         why = None if self.gate is None else self.gate.reason(frame, now)
         if why is not None:
             self._monitor.drop(why)
             return
-        if rref_values is not None:
-            self._rref_values = rref_values
+        self._decoder.keep(decoded)
         self._last_frame_at = now
-        frame["time_s"] = self._timestamp(now, frame["sim_time_s"])
-        self._monitor.frame(frame, now, ignored)
-        self._publish(frame)
-
-    def _timestamp(self, now: float, sender_t: float) -> float:
-        t = now - self._t0
-        if self.clock != "sender" or not math.isfinite(sender_t):
-            self._last = (t, now)
-            return t
-        if self._sender_offset is None:
-            self._sender_offset = t - sender_t  # first frame: sender time 0 at its arrival
-        elif sender_t < self._last_sender_t:
-            # The sender restarted its clock: continue from the last stamp, never step back.
-            last_t, last_now = self._last
-            self._sender_offset = last_t + (now - last_now) - sender_t
-        self._last_sender_t = sender_t
-        stamp = sender_t + self._sender_offset
-        self._last = (stamp, now)
-        return stamp
-
-    def _publish(self, frame: Frame) -> None:
-        for cb in self._callbacks:
-            try:
-                cb(frame)
-            except Exception:  # a consumer's bug must not stop the telemetry
-                self.callback_errors += 1
-                log.exception("telemetry callback failed")
-        while True:
-            try:
-                self._queue.put_nowait(frame)
-                return
-            except queue.Full:
-                try:
-                    self._queue.get_nowait()
-                    self.queue_overflows += 1
-                except queue.Empty:
-                    pass
+        frame["time_s"] = self._clock.stamp(now, frame["sim_time_s"])
+        self._monitor.frame(frame, now, decoded.ignored)
+        self._fanout.publish(frame)
 
     def _tick(self, now: float) -> None:
-        """Version query, (re)subscription and refusal state, every poll_s on this thread."""
+        """Version query, (re)subscription, refusal state and a sparse stream's settling,
+        every poll_s on this thread."""
+        if self.gate is not None and not self._settler.settled:
+            self._release(*self._settler.due(now))
         sel = self.selector
         if sel is not None and sel.awaiting_version:
-            target = self.rref_to or self._data_sender
+            target = self.rref_to or self._decoder.data_sender
             if target is not None and self._rref.query_version(target, now) > sel.timeout_s:
                 sel.no_version_reply(f"{target[0]}:{target[1]}")
         elif sel is not None:
@@ -423,13 +319,3 @@ class Listener:
             self._monitor.socket_error(msg)
             return False
         return True
-
-
-def open_to_all_warning(host: str, allow_from: Iterable[str] | None) -> str | None:
-    """The console warning for a listener any host on the network can feed, else None."""
-    if host not in ("0.0.0.0", "", "::") or allow_from:
-        return None
-    return (
-        f"listening on all interfaces ({host or '0.0.0.0'}) and accepting any sender: restrict "
-        "it with --allow-from X-PLANE-IP (or --host 127.0.0.1 when X-Plane runs here)"
-    )

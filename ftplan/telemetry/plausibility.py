@@ -16,7 +16,7 @@ and that must be recorded; only values no aircraft produces are dropped.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -118,13 +118,10 @@ class PlausibilityGate:
         channel in bound order), ``incomplete_frame``, ``implausible_fuel_rise`` or
         ``implausible_fuel_drop``.
         t: the frame's time in seconds (any clock), for the fuel-drop rate."""
-        for name, (lo, hi) in self.bounds.by_channel.items():
-            v = frame.get(name)
-            if v is None or v != v:  # not sent
-                continue
-            if not lo <= v <= hi:
-                return f"implausible_{name}"
-        sent = {c for c in REQUIRED_CHANNELS if c in frame and frame[c] == frame[c]}
+        why = self.out_of_bounds(frame)
+        if why is not None:
+            return why
+        sent = sent_required(frame)
         if not sent >= self._seen:
             # X-Plane sends every selected record in one packet: a frame lacking channels the
             # stream carries is a stray packet (each DATA record alone decodes "plausibly")
@@ -141,6 +138,21 @@ class PlausibilityGate:
         self._seen |= sent
         return None
 
+    def out_of_bounds(self, frame: Mapping[str, float]) -> str | None:
+        """``implausible_<channel>`` for the first channel outside its bounds, else None."""
+        for name, (lo, hi) in self.bounds.by_channel.items():
+            v = frame.get(name)
+            if v is None or v != v:  # not sent
+                continue
+            if not lo <= v <= hi:
+                return f"implausible_{name}"
+        return None
+
+    def expect(self, channels: Iterable[str]) -> None:
+        """Required channels every frame of the stream must carry from now on (the ones its
+        complete frames carry, telemetry/settle.py): a frame lacking one is incomplete."""
+        self._seen |= set(channels) & set(REQUIRED_CHANNELS)
+
     def _fuel_jump(self, fuel: float, t: float | None) -> str | None:
         if self._fuel is None:
             return None
@@ -156,3 +168,8 @@ class PlausibilityGate:
         else:
             self._candidate, self._agree = fuel, 1
         return None if self._agree >= FUEL_REANCHOR_FRAMES else why
+
+
+def sent_required(frame: Mapping[str, float]) -> set[str]:
+    """The required channels a frame carries (NaN: not sent)."""
+    return {c for c in REQUIRED_CHANNELS if c in frame and frame[c] == frame[c]}

@@ -51,4 +51,5 @@ def map_notes(selector: MapSelector, rref: bool) -> list[str]:
         return []
     head = f"X-Plane {cfg.version} map {cfg.source} (aircraft block {cfg.aircraft or 'default'})"
     kind = "rref" if rref else "data"
-    return [head] + [f"unconfirmed: {n}" for n in cfg.unconfirmed.get(kind, ())]
+    how = [selector.note] if selector.note else []  # auto without a version reply
+    return [head, *how] + [f"unconfirmed: {n}" for n in cfg.unconfirmed.get(kind, ())]

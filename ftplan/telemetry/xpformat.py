@@ -28,8 +28,11 @@ REASONS = (
     "unknown_index",  # no record (or RREF index) maps to a channel
     "duplicate_index",  # the same record index twice in one packet
     "oversized",  # longer than max_datagram_bytes
-    "map_mismatch",  # DATA rows that do not fit the chosen X-Plane version's map (xpversion.py)
+    "unknown_row",  # a DATA row the chosen X-Plane version does not have (one datagram)
+    "map_misfit",  # one DATA datagram breaking another of the map's fit rules (xpversion.py)
+    "map_mismatch",  # the map is refused: sustained evidence of the other version (xpversion.py)
     "awaiting_version",  # --xplane auto: the simulator has not said its version yet
+    "rref_unsubscribed",  # RREF values nobody subscribed to (a stray or hostile sender)
 )
 
 _SEA_LEVEL_RHO = float(atm.density_slugft3(0.0))  # ISA, slug/ft^3: X-Plane's density ratio base
