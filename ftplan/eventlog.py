@@ -20,11 +20,16 @@ def append_event(p: Path, event: str, fields: dict[str, Any]) -> None:
     """Append one event record {time, event, **fields} to the log at p."""
     rec = {"time": now_iso(), "event": event, **plain(fields)}
     line = json.dumps(rec, separators=(",", ":")) + "\n"
-    with open(p, "a+b") as f:
-        drop_torn_tail(f)
-        f.write(line.encode("utf-8"))
-        f.flush()
-        sync_file(f.fileno())
+    try:
+        with open(p, "a+b") as f:
+            drop_torn_tail(f)
+            f.write(line.encode("utf-8"))
+            f.flush()
+            sync_file(f.fileno())
+    except OSError as e:  # a full disk's ENOSPC carries no file name of its own
+        if e.errno is None or e.filename is not None:
+            raise
+        raise OSError(e.errno, e.strerror, str(p)) from None
 
 
 def read_events(p: Path) -> list[dict[str, Any]]:

@@ -40,9 +40,11 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             f.flush()
             sync_file(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(e, OSError) and e.errno is not None and e.filename is None:  # disk full
+            raise OSError(e.errno, e.strerror, str(path)) from None
         raise
     sync_dir(path.parent)
 

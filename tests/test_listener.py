@@ -116,9 +116,22 @@ def test_allow_list_drops_other_senders() -> None:
 
 
 def test_empty_allow_list_means_any_sender(sender) -> None:
-    with Listener(LOOP, 0, allow_from=[]) as lis:
-        sender.sendto(good(3), (LOOP, lis.port))
-        assert lis.get(timeout=5.0) is not None
+    """`--allow-from` given no value: no restriction (not "nobody"), every sender's frames kept."""
+    other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    other.bind(("127.0.0.2", 0))  # another loopback address: another host to the listener
+    try:
+        with Listener("0.0.0.0", 0, allow_from=[]) as lis:
+            assert lis.allow_from is None
+            for i in range(5):
+                sender.sendto(good(i), (LOOP, lis.port))
+                other.sendto(good(100 + i), (LOOP, lis.port))
+            assert wait_for(lambda: lis.link().frames == 10)
+            frames = lis.drain()
+            link = lis.link()
+    finally:
+        other.close()
+    assert sorted(int(f["alt_ft"]) for f in frames) == [*range(5), *range(100, 105)]
+    assert link.drops == {} and link.datagrams == 10
 
 
 def test_unresolvable_allow_from_is_a_one_line_error() -> None:

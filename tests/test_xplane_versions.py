@@ -19,7 +19,6 @@ import pytest
 
 from ftplan.telemetry.beacon import BeaconError, find_xplane, parse_beacon
 from ftplan.telemetry.listener import Listener
-from ftplan.telemetry.xpevidence import LAYOUT_DATAGRAMS, MISFIT_DATAGRAMS
 from ftplan.telemetry.xplane import (
     decode_data,
     decode_rref,
@@ -215,7 +214,7 @@ def test_listener_refuses_xp12_packets_with_the_11_map_and_publishes_nothing() -
         link = lis.link()
     assert got == [] and link.frames == 0 and set(link.drops) == {"unknown_row", "map_mismatch"}
     # every XP12 packet before the refusal was one odd datagram (row 151 is not on 11)
-    assert link.drops["unknown_row"] >= MISFIT_DATAGRAMS - 1 and link.drops["map_mismatch"] >= 2
+    assert link.drops["unknown_row"] >= 4 and link.drops["map_mismatch"] >= 2
     assert lis.refused is not None and "--xplane 12" in lis.refused
     assert link.summary().startswith("refused: ") and "\n" not in link.summary()
 
@@ -302,7 +301,7 @@ def test_auto_without_a_version_reply_takes_the_layout_the_rows_prove(version) -
     sel, lis, got = _auto_without_reply(xp11_packet() if version == 11 else xp12_packet())
     assert lis.refused is None and sel.cfg is not None and sel.cfg.version == version
     assert sel.note is not None and "no reply" in sel.note and f"X-Plane {version}" in sel.note
-    assert len(got) >= 1 and lis.link().drops.get("awaiting_version", 0) >= LAYOUT_DATAGRAMS
+    assert len(got) >= 1 and lis.link().drops.get("awaiting_version", 0) >= 5
     assert got[-1]["q_rads"] == pytest.approx(STATE["q_rads"], rel=1e-6)  # the right row 16
     assert got[-1]["qbar_psf"] == pytest.approx(STATE["qbar_psf"], rel=1e-5)
 

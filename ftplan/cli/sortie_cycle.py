@@ -25,6 +25,7 @@ from ftplan.cli.base import (
     print_rows,
 )
 from ftplan.cli.headless import _fly_sim_headless, _fly_xplane_headless
+from ftplan.cli.signals import stop_signals_as_interrupt
 from ftplan.errors import SortieError
 from ftplan.lock import sortie_lock
 
@@ -168,7 +169,8 @@ def fly(
             rref=rref,
         )
         raise typer.Exit(code)
-    with sortie_lock(sortie.path, "fly"):
+    # SIGTERM / SIGHUP save the recording as Ctrl-C does (cli/signals.py)
+    with sortie_lock(sortie.path, "fly"), stop_signals_as_interrupt():
         require_fly(sortie, force)
         # with --json the readout goes to stderr and stdout carries only the JSON
         with contextlib.redirect_stdout(sys.stderr) if json_out else contextlib.nullcontext():

@@ -30,7 +30,7 @@ class RecordingSummary:
     duration_s: float
     started: str
     ended: str
-    reason: str  # complete | duration | interrupted | stopped | discarded
+    reason: str  # complete | duration | interrupted | stopped | discarded | write_failed
     path: str  # telemetry CSV, relative to the sortie folder
     problems: tuple[str, ...] = ()  # what the stand-in's pilot reports (e.g. peak not reached)
     link: dict[str, Any] | None = None  # the link during the recording (telemetry/tally.py)
@@ -69,6 +69,8 @@ class ManeuverRecording:
         self._first_t: float | None = None
         self._last_t: float | None = None
         self.summary: RecordingSummary | None = None
+        # the first write error (a full disk): later frames are not written, the card ends
+        self.failure: str | None = None
         # the listener's counters and state changes during this recording -> recording.yaml
         self.tally = None if link is None else LinkTally(link, lambda: self.elapsed_s)
         self._unsubscribe = None if subscribe is None else subscribe(self.write)
@@ -106,12 +108,16 @@ class ManeuverRecording:
 
     def write(self, frame: Frame) -> None:
         with self._lock:
-            if self.summary is not None:
-                return  # closed: late frames are not part of this maneuver
+            if self.summary is not None or self.failure is not None:
+                return  # closed (late frames are not part of this maneuver), or failed
             if self._early is not None:
                 self._early.append(frame)
             else:
-                self._recorder.write(frame)
+                try:
+                    self._recorder.write(frame)
+                except RecordingError as e:  # on the listener thread: the source ends the card
+                    self.failure = str(e)
+                    return
             t = frame.get("time_s", math.nan)
             if t is not None and math.isfinite(t):
                 self._first_t = t if self._first_t is None else self._first_t
@@ -148,7 +154,11 @@ class ManeuverRecording:
         with self._lock:
             if self.summary is not None:
                 return self.summary
-            self._recorder.close()
+            try:
+                self._recorder.close()
+            except RecordingError as e:  # the rows written so far stay readable
+                self.failure = self.failure or str(e)
+                reason = "write_failed"
             rel = str(self.slot.telemetry_path.relative_to(self.sortie.path))
             link = None if self.tally is None else self.tally.summary()
             self.summary = self._summary(reason, rel, problems, link)

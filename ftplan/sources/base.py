@@ -18,6 +18,7 @@ from ftplan.sortie import SOURCES, Card, Sortie
 from ftplan.telemetry.link import LinkState
 from ftplan.telemetry.listener import Listener
 from ftplan.telemetry.plausibility import PlausibilityGate
+from ftplan.telemetry.recorder import RecordingError
 
 if TYPE_CHECKING:
     from ftplan.config import Aircraft
@@ -107,10 +108,17 @@ class TelemetrySource(ABC):
             limit = card.expected_duration_s + 5.0 if limit_s is None else limit_s
             reason, problems = self.fly(rec, limit, on_tick)
         except BaseException:
-            rec.close("interrupted")
+            rec.close("write_failed" if rec.failure else "interrupted")
             raise
+        if rec.failure is not None:  # a full disk: keep what was written, say which file
+            reason, problems = "write_failed", (rec.failure,)
         summary = rec.close(reason, problems)  # unsubscribes
         self.recorded(rec, summary)
+        if rec.failure is not None:
+            raise RecordingError(
+                f"{rec.failure}; the {summary.frames} rows before it are kept: free space, "
+                f"then `ftplan fly {sortie.path} --force` flies the card again"
+            )
         return summary
 
     def prepare(self, card: Card) -> None:

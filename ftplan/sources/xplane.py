@@ -72,6 +72,8 @@ class XPlaneSource(TelemetrySource):
                 time.sleep(self.poll_s)
                 if self.listener.refused:  # the wire does not fit the map: keep nothing of it
                     return "refused", (self.listener.refused,)
+                if rec.failure is not None:  # telemetry.csv cannot be written (disk full)
+                    return "write_failed", (rec.failure,)
                 link = rec.poll_link() or self.link()  # state changes -> recording.yaml
                 if on_tick is not None:
                     on_tick(rec, latest, link)

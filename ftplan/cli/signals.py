@@ -1,0 +1,45 @@
+"""SIGTERM and SIGHUP (a `timeout`, a closed terminal or tmux pane, systemd stopping a unit)
+end a command as Ctrl-C does: a KeyboardInterrupt in the main thread, so a recording in
+progress is closed and saved (recording.yaml, the stop event, the link's drop counts) and
+`ftplan status` knows what comes next. Python's default for both is to die on the spot."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+
+STOP_SIGNALS = tuple(
+    s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)) if s is not None
+)
+
+
+class StopSignal(KeyboardInterrupt):
+    """A stop signal, raised where Ctrl-C's KeyboardInterrupt would be."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+@contextlib.contextmanager
+def stop_signals_as_interrupt() -> Iterator[None]:
+    """Inside: the first SIGTERM/SIGHUP raises StopSignal; further ones are ignored while the
+    recording is being saved (SIGKILL still ends the process). Only the main thread can
+    install handlers; elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        raise StopSignal(signum)
+
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
