@@ -765,7 +765,8 @@ def test_cockpit_warns_when_listening_to_anyone(tmp_path, settings) -> None:
 
 def test_cockpit_refuses_telemetry_that_does_not_fit_the_xplane_map(tmp_path, settings):
     """Issue 14: X-Plane 12 DATA arriving while the 11 map is chosen stops the recording and
-    moves it aside; the link strip says why in one line; `r` will not record again."""
+    moves it aside; the link strip says why in one line; `r` will not record again. Issue 25:
+    one such datagram is only counted; it takes them sustained (5 over a second)."""
     import struct
 
     from ftplan.telemetry.listener import Listener
@@ -784,6 +785,13 @@ def test_cockpit_refuses_telemetry_that_does_not_fit_the_xplane_map(tmp_path, se
             await _until(pilot, lambda: app.tap.frames == 10)
             s = _Sender(lis.port)
             s.send(xp12)
+            await _until(pilot, lambda: lis.link().drops.get("unknown_row") == 1)
+            assert app.tap.active and lis.refused is None  # one odd datagram
+            for _ in range(40):
+                if not app.tap.active:
+                    break
+                s.send(xp12)
+                await pilot.pause(0.05)
             s.close()
             await _until(pilot, lambda: not app.tap.active)
             view = app.link_view()
