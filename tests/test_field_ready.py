@@ -331,3 +331,79 @@ def test_a_full_disk_on_an_atomic_write_or_the_event_log_names_the_file(
     with pytest.raises(OSError) as e:
         eventlog.append_event(log, "recording_started", {})
     assert e.value.errno == errno.ENOSPC and e.value.filename == str(log)
+
+
+class Terminal:
+    """The master side of a pseudo-terminal, read all the time (a full pty blocks the app)."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd, self.seen, self.closed = fd, b"", threading.Event()
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        import select
+
+        while not self.closed.is_set():
+            try:
+                if select.select([self.fd], [], [], 0.05)[0]:
+                    self.seen = (self.seen + os.read(self.fd, 1 << 16))[-(1 << 16) :]
+            except (OSError, ValueError):
+                return
+
+    def close(self) -> None:
+        if not self.closed.is_set():
+            self.closed.set()
+            self._thread.join()
+            os.close(self.fd)
+
+
+@pytest.mark.parametrize(
+    "sig",
+    [pytest.param(signal.SIGTERM, id="SIGTERM"), pytest.param(signal.SIGHUP, id="SIGHUP")],
+)
+def test_the_cockpit_saves_the_recording_on_a_stop_signal(tmp_path, free_udp_port, sig) -> None:
+    """Item 2, cockpit path: `ftplan fly DIR` on a pseudo-terminal, `r`, 30 frames, then
+    SIGTERM (or the terminal closed and SIGHUP): the recording is closed as a confirmed quit
+    closes it."""
+    import pty
+
+    runner = CliRunner()
+    sortie = tmp_path / "s"
+    assert runner.invoke(app, ["new", str(sortie)]).exit_code == 0
+    port = free_udp_port()
+    master, slave = pty.openpty()
+    env = dict(os.environ, TERM="xterm-256color", COLUMNS="100", LINES="30")
+    fly = subprocess.Popen(
+        [sys.executable, "-m", "ftplan.cli", "fly", str(sortie), "--source", "xplane",
+         "--xplane", "11", "--host", LOOP, "--port", str(port)],
+        stdin=slave, stdout=slave, stderr=slave, env=env, start_new_session=True,
+    )  # fmt: skip
+    os.close(slave)
+    term = Terminal(master)
+    csv = sortie / SLOT / "telemetry.csv"
+    try:
+        wait_for(lambda: b"record" in term.seen, 90.0)
+        os.write(master, b"r")
+        wait_for(csv.exists)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+            for i in range(30):
+                tx.sendto(good(i), (LOOP, port))
+                time.sleep(0.01)
+        wait_for(lambda: data_rows(csv) >= 30)
+        if sig == signal.SIGHUP:
+            term.close()  # the terminal is gone: the cockpit cannot draw any more
+        fly.send_signal(sig)
+        rc = fly.wait(60)
+    finally:
+        if fly.poll() is None:
+            fly.kill()
+            fly.wait()
+        term.close()
+    assert rc == 0
+    saved = yaml.safe_load((sortie / SLOT / "recording.yaml").read_text())
+    assert saved["reason"] == "interrupted" and saved["frames"] == 30
+    assert saved["link"]["datagrams"] == 30 and saved["link"]["drops"] == {}
+    assert list(read_telemetry(csv)["alt_ft"]) == [15000.0 + i for i in range(30)]
+    st = json.loads(runner.invoke(app, ["status", str(sortie), "--json"]).stdout)
+    assert st["next_command"] == f"ftplan update {sortie}"

@@ -9,7 +9,9 @@ stand-in run in threads and hand results back with call_from_thread.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -138,6 +140,7 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
         if self.live:
             self._start_link()
             self._warn_if_open_to_all()
+            self._quit_on_stop_signals()
         self.load_card()
         self._tick()
         self.set_interval(_TICK_S, self._tick)
@@ -273,6 +276,16 @@ class CockpitApp(RecordingActions, LinkHandling, App[int]):
             )
             return
         self.exit(0)
+
+    def _quit_on_stop_signals(self) -> None:
+        """SIGTERM and SIGHUP (a closed terminal or tmux pane, systemd) save the recording and
+        quit, as a confirmed quit does; their default is to die with the recording unclosed."""
+        loop = asyncio.get_running_loop()
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                if sig is not None:  # not on Windows; only in the main thread
+                    loop.add_signal_handler(sig, self._quit_confirmed, True)
 
     def _quit_confirmed(self, yes: bool | None) -> None:
         if yes:
