@@ -407,3 +407,43 @@ def test_the_cockpit_saves_the_recording_on_a_stop_signal(tmp_path, free_udp_por
     assert list(read_telemetry(csv)["alt_ft"]) == [15000.0 + i for i in range(30)]
     st = json.loads(runner.invoke(app, ["status", str(sortie), "--json"]).stdout)
     assert st["next_command"] == f"ftplan update {sortie}"
+
+
+def test_the_readmes_tick_rows_recipe_records_with_the_default_auto(
+    tmp_path, free_udp_port
+) -> None:
+    """Item 7: `fly --no-tui` with the default `--xplane auto`, DATA only and nobody answering
+    the version query: after 5 s the rows decide the map (said on the console), the card is
+    recorded, and the wait shows in the counts."""
+    runner = CliRunner()
+    sortie = tmp_path / "s"
+    assert runner.invoke(app, ["new", str(sortie)]).exit_code == 0
+    port = free_udp_port()
+    stop = threading.Event()
+
+    def xplane11() -> None:  # Data Output at 20 Hz, nothing else
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+            i = 0
+            while not stop.is_set():
+                tx.sendto(good(i), (LOOP, port))
+                i += 1
+                time.sleep(0.05)
+
+    th = threading.Thread(target=xplane11, daemon=True)
+    th.start()
+    try:
+        r = runner.invoke(
+            app,
+            ["fly", str(sortie), "--no-tui", "--host", LOOP, "--port", str(port),
+             "--duration", "2", "--json"],
+        )  # fmt: skip
+    finally:
+        stop.set()
+        th.join()
+    assert r.exit_code == 0, r.output + r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["reason"] == "duration" and summary["frames"] >= 20
+    assert "X-Plane 11 map" in r.stderr and "no reply" in r.stderr and "row 6" in r.stderr
+    assert summary["link"]["drops"]["awaiting_version"] >= 5  # the rows that proved the layout
+    alt = read_telemetry(sortie / SLOT / "telemetry.csv")["alt_ft"]
+    assert all(b == a + 1 for a, b in zip(alt[:-1], alt[1:], strict=True))  # none skipped
