@@ -87,8 +87,10 @@ def test_every_source_records_a_card_and_counts_drops(kind, tmp_path, settings) 
     assert read_mapping(slot.recording_path)["source"] == kind == summary.source
     assert summary.reason == ("duration" if kind == "xplane" else "complete")
     assert Sortie.load(sortie.path).phase is Phase.UPDATE
-    # the junk datagram is counted as a drop, by reason
-    assert link.dropped == 1 and sum(link.drops.values()) == 1
+    # the junk datagram is counted as a drop, by reason; `--xplane auto` takes the stand-in's
+    # layout from its row 250 once 5 datagrams in a row carry it: the 4 before wait
+    waited = link.drops.pop("awaiting_version", 0)
+    assert link.drops == {"bad_header": 1} and waited == (4 if kind == "xplane" else 0)
     assert link.frames >= len(seen)
 
 

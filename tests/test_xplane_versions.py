@@ -381,7 +381,14 @@ def test_auto_takes_the_11_map_from_the_stand_ins_private_row_without_asking() -
     sel = MapSelector("auto")
     sel.settle_from_rows(decode_data(xp12_packet()))
     assert sel.cfg is None  # X-Plane's own rows: ask the simulator
-    sel.settle_from_rows(decode_data(b"DATA*" + rec(4, 0.7) + rec(250, -0.01)))
+    standin = decode_data(b"DATA*" + rec(4, 0.7) + rec(250, -0.01))
+    for _ in range(4):
+        sel.settle_from_rows(standin)
+    sel.settle_from_rows(decode_data(xp12_packet()))  # a stray row 250 among X-Plane's: no
+    for _ in range(4):
+        sel.settle_from_rows(standin)
+    assert sel.cfg is None  # 4 in a row: not yet (issue 25: never one stray datagram)
+    sel.settle_from_rows(standin)
     assert sel.cfg is not None and sel.cfg.version == 11 and sel.refused is None
 
 

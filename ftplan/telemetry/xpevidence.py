@@ -67,11 +67,14 @@ class MisfitEvidence:
 
 
 class LayoutEvidence:
-    """The layout the last datagrams proved, for `--xplane auto` without a version reply."""
+    """The layout the last datagrams proved, for `--xplane auto` without a version reply (and
+    the stand-in's signature row, which settles auto without asking)."""
+
+    version: int | None
+    count: int
 
     def __init__(self) -> None:
-        self.version: int | None = None
-        self.count = 0
+        self.reset()
 
     def observe(self, proven: int | None) -> None:
         """proven: the one version whose layout this datagram proves, None when it proves none
@@ -82,6 +85,9 @@ class LayoutEvidence:
             self.count += 1
         else:
             self.version, self.count = proven, 1
+
+    def reset(self) -> None:
+        self.version, self.count = None, 0
 
     def settled(self) -> int | None:
         return self.version if self.count >= LAYOUT_DATAGRAMS else None

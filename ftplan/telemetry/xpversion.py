@@ -113,6 +113,7 @@ class MapSelector:
         self.note: str | None = None  # how auto chose the map when the simulator did not say
         self._misfits = MisfitEvidence()
         self._layout = LayoutEvidence()
+        self._signature = LayoutEvidence()  # consecutive datagrams with an auto_rows row
 
     @property
     def awaiting_version(self) -> bool:
@@ -147,12 +148,19 @@ class MapSelector:
             )
 
     def settle_from_rows(self, records: Mapping[int, Sequence[float]]) -> None:
-        """auto: a row only one map claims as its signature (the stand-in's 250) decides."""
-        if self.awaiting_version:
-            for m in self.maps.values():
-                if any(i in records for i in m.fit.auto_rows):
-                    self.cfg = m
-                    return
+        """auto: a row only one map claims as its signature (the stand-in's 250) decides, once
+        LAYOUT_DATAGRAMS datagrams in a row carry it (one stray datagram never does)."""
+        if not self.awaiting_version:
+            return
+        hit = next(
+            (v for v, m in self.maps.items() if any(i in records for i in m.fit.auto_rows)), None
+        )
+        if hit is None:
+            self._signature.reset()
+            return
+        self._signature.observe(hit)
+        if self._signature.settled() is not None:
+            self.cfg = self.maps[hit]
 
     def refuse(self, message: str) -> None:
         if self.refused is None:
