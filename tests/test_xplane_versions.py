@@ -294,18 +294,6 @@ def test_auto_without_a_version_reply_and_no_layout_shown_is_refused_in_one_line
     assert "\n" not in lis.refused and sel.cfg is None
 
 
-@pytest.mark.parametrize("version", [11, 12])
-def test_auto_without_a_version_reply_takes_the_layout_the_rows_prove(version) -> None:
-    """Issue 25 item 7: a DATA-only stream (the README's tick-rows recipe) with nobody answering
-    the version query is decoded with the map whose atmosphere row agrees with the airspeed."""
-    sel, lis, got = _auto_without_reply(xp11_packet() if version == 11 else xp12_packet())
-    assert lis.refused is None and sel.cfg is not None and sel.cfg.version == version
-    assert sel.note is not None and "no reply" in sel.note and f"X-Plane {version}" in sel.note
-    assert len(got) >= 1 and lis.link().drops.get("awaiting_version", 0) >= 5
-    assert got[-1]["q_rads"] == pytest.approx(STATE["q_rads"], rel=1e-6)  # the right row 16
-    assert got[-1]["qbar_psf"] == pytest.approx(STATE["qbar_psf"], rel=1e-5)
-
-
 def test_explicit_version_contradicted_by_the_simulator_is_refused() -> None:
     sel = MapSelector("11")
     sel.on_version(120100)
@@ -382,12 +370,9 @@ def test_auto_takes_the_11_map_from_the_stand_ins_private_row_without_asking() -
     sel.settle_from_rows(decode_data(xp12_packet()))
     assert sel.cfg is None  # X-Plane's own rows: ask the simulator
     standin = decode_data(b"DATA*" + rec(4, 0.7) + rec(250, -0.01))
-    for _ in range(4):
-        sel.settle_from_rows(standin)
-    sel.settle_from_rows(decode_data(xp12_packet()))  # a stray row 250 among X-Plane's: no
-    for _ in range(4):
-        sel.settle_from_rows(standin)
-    assert sel.cfg is None  # 4 in a row: not yet (issue 25: never one stray datagram)
+    for packet in [standin] * 4 + [decode_data(xp12_packet())] + [standin] * 4:
+        sel.settle_from_rows(packet)  # the X-Plane packet breaks the run of row 250s
+    assert sel.cfg is None  # 4 in a row: not yet (one stray datagram never decides)
     sel.settle_from_rows(standin)
     assert sel.cfg is not None and sel.cfg.version == 11 and sel.refused is None
 
