@@ -62,6 +62,9 @@ class TelemetrySourceContract:
 
     kind: str = ""
     reason: str = ""  # how its recording of a card ends with limit_s=0.5
+    # `--xplane auto` takes the stand-in's layout from its row 250 once 5 datagrams in a row
+    # carry it: the 4 before wait (X-Plane's listener only)
+    awaiting_version = 0
 
     def make_source(self, sortie: Sortie, settings) -> tuple[TelemetrySource, _FakeXPlane | None]:
         raise NotImplementedError
@@ -99,12 +102,14 @@ class TelemetrySourceContract:
 
     def test_a_junk_datagram_is_dropped_and_counted(self, recorded) -> None:
         _, _, seen, link = recorded
-        assert link.dropped == 1 and sum(link.drops.values()) == 1
+        waited = link.drops.pop("awaiting_version", 0)
+        assert link.drops == {"bad_header": 1} and waited == self.awaiting_version
         assert link.frames >= len(seen)
 
 
 class TestXPlaneSource(TelemetrySourceContract):
     kind, reason = "xplane", "duration"  # X-Plane streams until told to stop
+    awaiting_version = 4
 
     def make_source(self, sortie, settings):
         frames: list[dict[str, float]] = []

@@ -11,7 +11,9 @@ recording) and moves between the screens.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -123,6 +125,7 @@ class CockpitApp(App[int]):
                 self.main.sim_note = "sim: starting"
             if warning := self.link.open_to_all_warning():
                 self.notify(warning, severity="warning", timeout=15)
+            self._quit_on_stop_signals()
         self.load_card()
 
     def post_from_thread(self, message: Message) -> None:
@@ -236,6 +239,26 @@ class CockpitApp(App[int]):
             self.push_screen(ConfirmScreen(question), self._quit_confirmed)
             return
         self.exit(0)
+
+    def _quit_on_stop_signals(self) -> None:
+        """SIGTERM and SIGHUP (a closed terminal or tmux pane, systemd) save the recording and
+        quit, as a confirmed quit does; their default is to die with the recording unclosed."""
+        loop = asyncio.get_running_loop()
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                if sig is not None:  # not on Windows; only in the main thread
+                    loop.add_signal_handler(sig, self._quit_confirmed, True)
+
+    def _quit_on_stop_signals(self) -> None:
+        """SIGTERM and SIGHUP (a closed terminal or tmux pane, systemd) save the recording and
+        quit, as a confirmed quit does; their default is to die with the recording unclosed."""
+        loop = asyncio.get_running_loop()
+        for name in ("SIGTERM", "SIGHUP"):
+            sig = getattr(signal, name, None)
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                if sig is not None:  # not on Windows; only in the main thread
+                    loop.add_signal_handler(sig, self._quit_confirmed, True)
 
     def _quit_confirmed(self, yes: bool | None) -> None:
         if yes:
