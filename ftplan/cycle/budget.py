@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from ftplan.core.errors import SortieError
 from ftplan.core.fileio import atomic_write_yaml, now_iso
-from ftplan.sortie.data import last_fuel_and_mach
+from ftplan.sortie.data import fuel_and_mach_now, last_fuel_and_mach
 from ftplan.sortie.folder import Sortie
 
 
@@ -34,6 +34,9 @@ def fuel_budget_state(sortie: Sortie) -> FuelBudgetState | None:
         return None
     start = last_fuel_and_mach(sortie, before=sortie.n_baseline + 1)
     now = last_fuel_and_mach(sortie)
+    if sortie.n_baseline == 0:  # a program's sortie without baseline: counted from its start
+        start = (sortie.settings.flight.initial_fuel_lb, 0.0)
+        now = fuel_and_mach_now(sortie)
     if start is None or now is None:
         raise SortieError(f"{sortie.path}: no baseline recording to count the fuel budget from")
     return FuelBudgetState(fb.budget_lb, fb.reserve_lb, start[0] - now[0])

@@ -5,6 +5,7 @@ flown is new: the models are the paper's."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -14,16 +15,38 @@ from ftplan.aero.transition import AircraftState
 from ftplan.core.errors import FtplanError, SortieError
 from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.base import TransitionCosts
-from ftplan.sortie.data import clean_telemetry
+from ftplan.sortie.data import clean_telemetry, fuel_and_mach_now
 from ftplan.sortie.debrief import Debrief, trajectory_rms
 from ftplan.sortie.folder import ManeuverSlot, Sortie
+from ftplan.sortie.prior import PriorSortie, prior_sorties
 from ftplan.telemetry.recorder import Telemetry
 
 
 def fit_models(
-    sortie: Sortie, slots: list[ManeuverSlot], tels: list[Telemetry], command: str
+    sortie: Sortie,
+    slots: list[ManeuverSlot],
+    tels: list[Telemetry],
+    command: str,
+    prior: Sequence[PriorSortie] = (),
 ) -> AeroModels:
-    """Aero/cost models fitted on these recordings (and the transitions between them)."""
+    """Aero/cost models fitted on these recordings (and the transitions between them), and on
+    a program's earlier sorties' (prior, sortie/prior.py) before them."""
+    frames: list[dict[str, np.ndarray]] = []
+    transitions: list[tuple[AircraftState, float, float]] = []
+    for owner, own_slots, own_tels in [*((p.sortie, p.slots, p.tels) for p in prior),
+                                       (sortie, slots, tels)]:  # fmt: skip
+        frames += [t.columns for t in own_tels]
+        transitions += _transitions(owner, own_slots, own_tels)
+    try:
+        return AeroModels.fit_from_baseline(frames, sortie.settings, transitions)
+    except FtplanError as e:
+        raise SortieError(f"{command}: {e}") from None
+
+
+def _transitions(
+    sortie: Sortie, slots: list[ManeuverSlot], tels: list[Telemetry]
+) -> list[tuple[AircraftState, float, float]]:
+    """(start state, target Mach, fuel) of each flown transition between these recordings."""
     zfw = sortie.settings.aircraft.zero_fuel_weight_lb
     transitions = []
     for prev, slot, tel in zip([None, *tels[:-1]], slots, tels, strict=True):
@@ -34,17 +57,16 @@ def fit_models(
         if fuel0.size and fuel1.size:
             start = AircraftState.from_columns(prev.columns, zfw)
             transitions.append((start, sortie.read_card(slot).maneuver.mach, fuel0[-1] - fuel1[0]))
-    try:
-        return AeroModels.fit_from_baseline([t.columns for t in tels], sortie.settings, transitions)
-    except FtplanError as e:
-        raise SortieError(f"{command}: {e}") from None
+    return transitions
 
 
 def refit_on_flown(sortie: Sortie) -> AeroModels:
-    """cost_model.refit: the models refitted on every recorded maneuver (after an update)."""
+    """cost_model.refit: the models refitted on every recorded maneuver (after an update), a
+    program's earlier sorties' included."""
     flown = [s for s in sortie.slots() if s.recorded]
     tels = [clean_telemetry(s, sortie.settings) for s in flown]
-    return fit_models(sortie, flown, tels, "update")
+    prior = prior_sorties(sortie) if sortie.info.prior else []
+    return fit_models(sortie, flown, tels, "update", prior)
 
 
 def transition_costs(
@@ -53,10 +75,15 @@ def transition_costs(
     """The energy transition model's costs to every candidate (None: the paper's k per knot)."""
     if models.transition is None:
         return None
-    last = [s for s in sortie.slots() if s.recorded][-1]
+    recorded = [s for s in sortie.slots() if s.recorded]
     zfw = sortie.settings.aircraft.zero_fuel_weight_lb
-    start = AircraftState.from_columns(clean_telemetry(last, sortie.settings).columns, zfw)
     h_ref = sortie.settings.flight.reference_altitude_ft
+    if recorded:
+        start = AircraftState.from_columns(
+            clean_telemetry(recorded[-1], sortie.settings).columns, zfw
+        )
+    else:  # a program's sortie before its first card: level at the start Mach
+        start = AircraftState.level(fuel_and_mach_now(sortie)[1], h_ref, weight)
     machs = np.array([c.maneuver.mach for c in cands])
     flows = np.array([c.fuel_flow_pps for c in cands])
     model = models.transition

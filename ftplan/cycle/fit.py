@@ -11,15 +11,38 @@ import numpy as np
 
 from ftplan.belief.calibration import belief_calibration
 from ftplan.belief.gp import GPBelief
-from ftplan.belief.trend import maneuver_trims
+from ftplan.belief.trend import TrimTable, maneuver_trims
+from ftplan.core.errors import SortieError
 from ftplan.core.fileio import now_iso
 from ftplan.cycle.cost import fit_models
 from ftplan.cycle.plan import candidates
 from ftplan.evaluation.metrics import grid_rmse, weighted_rmse
 from ftplan.planners.acquisition import evaluation_grid, grid_weights, weighted_uncertainty
+from ftplan.settings import Settings
 from ftplan.sortie.data import clean_telemetry, gp_training_data, grid_truth
 from ftplan.sortie.fitrecord import FitSummary
 from ftplan.sortie.folder import Phase, Sortie
+from ftplan.sortie.prior import prior_belief, prior_sorties, prior_training_data
+
+# The exact GP costs O(n^3) per fit and O(n^2) per grid prediction. A program's sortie starts
+# from every sample flown so far, so n grows by ~a sortie's samples each time. The scalable
+# belief (its own issue) plugs in here: above this many points fit_belief is to hand the data
+# to it instead; None = the exact GP at every n (today's only belief).
+SPARSE_SWITCH_N: int | None = None
+
+
+def fit_belief(
+    x: np.ndarray,
+    y: np.ndarray,
+    settings: Settings,
+    start: GPBelief | None,
+    trims: TrimTable | None,
+) -> GPBelief:
+    """The belief fit-baseline starts the sortie from: hyperparameters fitted cold, or warm-
+    started from `start` (a program's previous sortie: its scaling, mean and hyperparameters)."""
+    if SPARSE_SWITCH_N is not None and y.size > SPARSE_SWITCH_N:  # pragma: no cover - the hook
+        raise NotImplementedError("the scalable belief is not in this tree yet")
+    return GPBelief.fit(x, y, settings, start=start, trims=trims)
 
 
 def fit_baseline(sortie: Sortie) -> FitSummary:
@@ -28,11 +51,18 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     baseline = [s for s in sortie.slots() if s.kind == "baseline"]
     tels = [clean_telemetry(s, sortie.settings) for s in baseline]
     settings = sortie.settings
-    models = fit_models(sortie, baseline, tels, "fit-baseline")
+    # a program's sortie: the earlier sorties' accepted data come first (sortie/prior.py)
+    prior = prior_sorties(sortie) if sortie.info.prior else []
+    models = fit_models(sortie, baseline, tels, "fit-baseline", prior)
+    x0, y0, methods0 = prior_training_data(sortie, prior)
     parts = [gp_training_data(t, settings) for t in tels]
-    x = np.vstack([p[0] for p in parts])
-    y = np.concatenate([p[1] for p in parts])
-    belief = GPBelief.fit(x, y, settings, trims=maneuver_trims(tels, settings))
+    x = np.vstack([x0, *(p[0] for p in parts)])
+    y = np.concatenate([y0, *(p[1] for p in parts)])
+    if y.size == 0:
+        raise SortieError(f"{sortie.path}: no baseline and no prior data to fit the model on")
+    every = [*(t for p in prior for t in p.tels), *tels]
+    start = prior_belief(sortie) if prior else None
+    belief = fit_belief(x, y, settings, start, maneuver_trims(every, settings))
     grid = np.asarray(evaluation_grid(settings, models), dtype=float)
     reach = None  # evaluation_grid.weights: reachable weighs what the candidates can reach
     if settings.evaluation_grid.weights == "reachable":
@@ -52,7 +82,7 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
         signal_variance=float(belief.kernel.signal_variance),
         noise_variance=float(belief.noise_variance),
         log_marginal_likelihood=float(belief.log_marginal_likelihood()),
-        cm_methods=tuple(p[2] for p in parts),
+        cm_methods=(*methods0, *(p[2] for p in parts)),
         fit_seconds=time.perf_counter() - t0,
         profile=settings.profile,
         calibration=calibration,

@@ -15,6 +15,7 @@ from ftplan.aero import AeroModels
 from ftplan.core.errors import SortieError
 from ftplan.cycle.budget import FuelBudgetState, end_by_budget, fuel_budget_state
 from ftplan.cycle.cost import transition_costs
+from ftplan.cycle.stop import end_by_spec
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.profile import action_space, commanded_g, duration_s
 from ftplan.maneuvers.synthesis import Candidate, synthesize, transition_fuel_lb
@@ -30,7 +31,7 @@ from ftplan.planners.feasibility import assess, pruned_candidates
 from ftplan.planners.rationale import RepeatNote
 from ftplan.presentation.why import why_line
 from ftplan.settings import Flight
-from ftplan.sortie.data import last_fuel_and_mach
+from ftplan.sortie.data import fuel_and_mach_now, last_fuel_and_mach
 from ftplan.sortie.folder import Card, Phase, Sortie
 from ftplan.sortie.store import ModelState
 
@@ -129,10 +130,13 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
     """Run the sortie's policy on the current belief and write the next card with its rationale:
     candidates -> prune -> choose -> stop -> record.
 
-    A fuel-budgeted sortie whose next card does not fit in the budget left is marked done
-    (end.yaml) instead, and None is returned."""
+    A fuel-budgeted sortie whose next card does not fit in the budget left, or a program's
+    sortie whose belief meets its spec (cycle/stop.py), is marked done (end.yaml) instead, and
+    None is returned."""
     sortie.require_phase("plan", Phase.PLAN)
     inputs = gather(sortie)
+    if end_by_spec(sortie, inputs.state):
+        return None
     pruned = prune(sortie, inputs)
     budget = fuel_budget_state(sortie)
     try:
@@ -153,10 +157,9 @@ def gather(sortie: Sortie) -> PlanInputs:
     synthesized with the fitted models and its transition fuel."""
     state = sortie.model.load()
     slots = sortie.slots()
-    last = last_fuel_and_mach(sortie)
-    if last is None:
+    if last_fuel_and_mach(sortie) is None and sortie.n_baseline:
         raise SortieError(f"{sortie.path}: no recorded maneuver to plan from")
-    fuel, mach = last
+    fuel, mach = fuel_and_mach_now(sortie)  # a program's sortie may start with a planned card
     settings = sortie.settings
     weight = settings.aircraft.zero_fuel_weight_lb + fuel
     cands = candidates(sortie, state.models, weight)

@@ -127,11 +127,24 @@ def last_fuel_and_mach(sortie: Sortie, before: int | None = None) -> tuple[float
     return float(fuel[-1]), float(mach[-1])
 
 
+def fuel_and_mach_now(sortie: Sortie) -> tuple[float, float]:
+    """Where the aircraft is: after the newest recording, or, before any (a program's sortie
+    without baseline cards), at the sortie's start as the stand-in begins it: the configured
+    initial fuel at the first baseline card's Mach."""
+    last = last_fuel_and_mach(sortie)
+    if last is not None:
+        return last
+    s = sortie.settings
+    return s.flight.initial_fuel_lb, s.baseline[0].mach if s.baseline else 0.7
+
+
 def grid_truth(sortie: Sortie, grid: np.ndarray) -> np.ndarray | None:
     """The stand-in's true Cm on the grid (evaluation only, never fed to the GP); None unless
     every maneuver was flown on the stand-in."""
     if any(recording_source(sortie, s) != "sim" for s in sortie.iter_recorded()):
         return None
+    if sortie.source != "sim" and not any(True for _ in sortie.iter_recorded()):
+        return None  # nothing flown yet (a program's sortie): the sortie's source decides
     from ftplan.sim.truth import true_cm  # JSBSim only where the stand-in flew
     from ftplan.sim.truths import sortie_truth  # the aircraft it flew (configs/truths/)
 

@@ -1,18 +1,10 @@
 """The sortie folder: one class that creates, loads and saves a sortie on disk.
 
-Layout (documented for users in sorties/README.md):
-
-    sortie.yaml              policy, seed, source, aircraft, created, ftplan version, profile
-    config.yaml              the settings snapshot (Settings.to_dict(); load_settings() reads it)
-    events.jsonl             append-only event log, one JSON object per line
-    maneuvers/NN_<kind>/     one per maneuver, NN = 01, 02, ...; kind = baseline | planned
-        card.yaml            the card that was (or is to be) flown
-        telemetry.csv        the recorder's CSV (never overwritten; --force moves it aside)
-        recording.yaml       how the recording ended (frames, duration, source)
-        debrief.yaml         written by update
-        discarded/           recordings moved aside by --force / discard
-    model/, plans/NN/        owned by sortie/store.py's ModelStore (sortie.model)
-    end.yaml                 fuel-budgeted sorties: why planning stopped (budget spent)
+Layout (documented for users in sorties/README.md): sortie.yaml (policy, seed, source, ...),
+config.yaml (the settings snapshot), events.jsonl (append-only), maneuvers/NN_<kind>/ (card.yaml,
+telemetry.csv never overwritten, recording.yaml, debrief.yaml, discarded/), model/ and plans/NN/
+(sortie/store.py's ModelStore, sortie.model), end.yaml (why planning stopped early: fuel budget
+spent, spec met), spec.yaml (a program's sortie: the spec it stops at, evaluation/spec.py).
 
 The phase (which command comes next) is derived from what is on disk, so a folder left by a
 killed process is still loadable and tells what to do next. Writes are atomic (core/fileio).
@@ -76,9 +68,9 @@ class SortieInfo:
     ftplan_version: str
     profile: str = "paper"  # settings profile (configs/profiles/); folders from before: paper
     truth: str = "nominal"  # the stand-in's aerodynamics (configs/truths/; truth.yaml holds it)
-
-
-# --------------------------------------------------------------------------- the folder
+    # a program's sortie: earlier sortie folders (relative) the belief starts from (sortie/prior)
+    prior: tuple[str, ...] = ()
+    baseline: bool = True
 
 
 class Sortie:
@@ -101,8 +93,10 @@ class Sortie:
         seed: int = 0,
         source: str = "xplane",
         truth: Truth | None = None,
+        prior: tuple[str, ...] = (),
+        baseline: bool = True,
     ) -> Sortie:
-        """truth: the stand-in's aerodynamics (ftplan.sim.truths), snapshotted in truth.yaml."""
+        """truth: the stand-in's aerodynamics (sim/truths), snapshotted; prior: see SortieInfo."""
         path = Path(path)
         if policy not in POLICIES:
             raise SortieError(f"unknown policy {clip(policy)}: choose one of {', '.join(POLICIES)}")
@@ -123,13 +117,18 @@ class Sortie:
             ftplan_version=__version__,
             profile=settings.profile,
             truth="nominal" if truth is None else truth.name,
+            prior=tuple(prior),
+            baseline=bool(baseline),
         )
         atomic_write_yaml(path / "config.yaml", settings.to_dict())
         if truth is not None and info.truth != "nominal":
             from ftplan.sim.truths import write_snapshot  # JSBSim only for stand-in truths
 
             write_snapshot(path, truth)
-        atomic_write_yaml(path / "sortie.yaml", dataclasses.asdict(info))
+        data = dataclasses.asdict(info)
+        if not info.prior and info.baseline:  # a sortie of its own: sortie.yaml as before
+            del data["prior"], data["baseline"]
+        atomic_write_yaml(path / "sortie.yaml", data)
         (path / "maneuvers").mkdir(exist_ok=True)
         ModelStore(path).create()
         (path / LOCK_FILE).touch()  # there from the start: a locked command adds no file
@@ -196,7 +195,7 @@ class Sortie:
 
     @property
     def n_baseline(self) -> int:
-        return len(self.settings.baseline)
+        return len(self.settings.baseline) if self.info.baseline else 0
 
     @property
     def fuel_budgeted(self) -> bool:
