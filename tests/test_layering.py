@@ -40,13 +40,17 @@ MAY_IMPORT: dict[str, set[str]] = {
     "sources": {"core", "settings", "telemetry", "sim", "sortie", "cycle"},
     "importer": {"core", "maneuvers.card", "settings", "telemetry", "sim", "sortie"},
     "campaign": {"core", "settings", "sim", "sortie", "cycle", "sources"},
+    "program": {
+        "core", "settings", "telemetry", "aero", "belief", "maneuvers", "maneuvers.card", "sim",
+        "sortie", "planners", "evaluation", "presentation", "cycle", "sources", "campaign",
+    },
     "tui": {
         "core", "maneuvers.card", "settings", "maneuvers", "telemetry", "sim", "sortie",
         "presentation", "cycle", "sources",
     },
     "cli": {
         "core", "settings", "telemetry", "sim", "sortie", "evaluation", "presentation",
-        "report", "cycle", "sources", "importer", "campaign", "tui",
+        "report", "cycle", "sources", "importer", "campaign", "program", "tui",
     },
     "bench": {
         "core", "maneuvers.card", "settings", "telemetry", "aero", "belief", "maneuvers", "sim",

@@ -153,11 +153,20 @@ def fly_sortie(job: SortieJob) -> str:
         sortie = Sortie.create(
             path, job.policy, job.settings, seed=job.seed, source="sim", truth=job.truth
         )
+    fly_phases(sortie, job.seed, job.sim)
+    return str(path)
+
+
+def fly_phases(sortie: Sortie, seed: int | None, sim: SimConfig | None = None) -> None:
+    """Fly a sortie on the stand-in from the phase it is in to done, headless (a program's
+    sortie resumes here where it stopped). seed: the stand-in's pilot noise for the aircraft
+    made at the first card flown (None: make_standin's own, from the sortie's seed and the
+    cards recorded)."""
     standin = None
     while (ph := sortie.phase) is not Phase.DONE:
         if ph is Phase.FLY:
             if standin is None:  # one aircraft for the whole sortie: fuel and Mach carry over
-                standin = make_standin(sortie, seed=job.seed, sim_cfg=job.sim)
+                standin = make_standin(sortie, seed=seed, sim_cfg=sim)
             with StandInSource(standin) as source:
                 source.record_card(sortie)
         elif ph is Phase.UPDATE:
@@ -175,7 +184,6 @@ def fly_sortie(job: SortieJob) -> str:
             cycle.fit_baseline(sortie)
         elif ph is Phase.PLAN:
             cycle.plan(sortie)
-    return str(path)
 
 
 def _check_truth(sortie: Sortie, job: SortieJob) -> None:

@@ -48,8 +48,8 @@ def _transitions(
 ) -> list[tuple[AircraftState, float, float]]:
     """(start state, target Mach, fuel) of each flown transition between these recordings."""
     zfw = sortie.settings.aircraft.zero_fuel_weight_lb
-    transitions = []
-    for prev, slot, tel in zip([None, *tels[:-1]], slots, tels, strict=True):
+    transitions: list[tuple[AircraftState, float, float]] = []
+    for prev, slot, tel in zip([None, *tels[:-1]], slots, tels, strict=False):
         if prev is None or slot.index == 1:
             continue  # the first card starts from the stand-in's (or pilot's) setup
         fuel0 = prev["fuel_lb"][np.isfinite(prev["fuel_lb"])]

@@ -32,7 +32,18 @@ def spec_now(sortie: Sortie, state: ModelState) -> SpecResult | None:
 def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
     """Mark the sortie done (end.yaml) when the belief meets the spec; True if it did."""
     result = spec_now(sortie, state)
-    if result is None or not result.met:
+    if result is None:
+        return False
+    # the program's burn-down reads these: the spec metric the planner saw before each card
+    sortie.log(
+        "spec_check",
+        index=len(sortie.slots()) + 1,
+        n_train=state.belief.n,
+        cm_2sigma=result.cm_2sigma,
+        derivatives_met=result.derivatives_met,
+        met=result.met,
+    )
+    if not result.met:
         return False
     record = {
         "reason": "spec met",
