@@ -11,7 +11,7 @@ from ftplan.cli.base import _print_json, app
 
 # Importing a command module registers its commands: `ftplan --help` lists them in this order.
 # isort: off
-from ftplan.cli import sortie_cycle, flight_test, reporting, standin  # noqa: F401
+from ftplan.cli import sortie_cycle, flight_test, reporting, standin, program  # noqa: F401
 # isort: on
 
 __all__ = ["_print_json", "app", "main"]
