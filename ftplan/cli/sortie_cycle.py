@@ -118,6 +118,13 @@ def status(sortie_dir: SortieDir, json_out: JsonFlag = False) -> None:
     )
     for line in st.cards:
         out.print(f"  {line}", markup=False)
+    if sortie.info.prior or not sortie.info.baseline:  # a program's sortie (ftplan/program/)
+        prog = sortie.path.parent.parent
+        out.print(
+            f"program {prog}: sortie {sortie.name}, belief from {len(sortie.info.prior)} "
+            f"earlier sorties' data (`ftplan program status {prog}`)",
+            markup=False,
+        )
     out.print(f"next: [b]{st.next_command}[/]")
 
 
