@@ -38,9 +38,9 @@ def render_status(st: dict[str, Any], bands: bool = False) -> list[str]:
             f"  {r['sortie']}  {r['phase']:<12} {len(r['cards'])} cards  {r['fuel_lb']:.0f} lb  "
             f"ended: {end}  next: {r['next_command']}"
         )
-        lines += [f"      {c['index']:02d} {c['kind']:<8} {c['card']}  [{c['state']}]"
+        lines += [f"      {c['index']:02d} {c['kind']:<8} {c['card']}  ({c['state']})"
                   for c in r["cards"]]  # fmt: skip
-    lines += ["", "test points per Mach (cards over the program; met on the newest model)",
+    lines += ["", "test points per Mach (planned; flown incl. baseline; met on the newest model)",
               "  Mach  planned  flown  met   Cm 2σ   Cm_α 2σ  Cm_δe 2σ  Cm_q̂ 2σ"]  # fmt: skip
     for t in st["test_points"]:
         d = t["derivatives_2sigma"] or {}
