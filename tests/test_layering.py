@@ -141,3 +141,23 @@ def test_module_does_not_load_what_it_does_not_need(module: str, heavy: str) -> 
     code = f"import sys, {module}; print({heavy!r} in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", f"importing {module} loads {heavy}"
+
+
+# Issue 25 item 4: `ftplan --help` pays for Typer and Rich only; each command imports its science
+# when it runs. A prefix stands for the package and every module under it.
+CLI_MUST_NOT_LOAD = (
+    "numpy", "scipy", "matplotlib", "jsbsim", "textual", "yaml",
+    "ftplan.belief", "ftplan.planners", "ftplan.aero", "ftplan.maneuvers", "ftplan.sim",
+    "ftplan.presentation", "ftplan.cycle", "ftplan.report", "ftplan.campaign", "ftplan.tui",
+)  # fmt: skip
+
+
+def test_importing_the_cli_loads_no_science() -> None:
+    code = (
+        "import sys, ftplan.cli\n"
+        f"heavy = {CLI_MUST_NOT_LOAD!r}\n"
+        "print(' '.join(sorted(m for m in sys.modules "
+        "if any(m == h or m.startswith(h + '.') for h in heavy))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [], "importing ftplan.cli loads " + out.stdout.strip()

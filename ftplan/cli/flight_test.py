@@ -10,7 +10,6 @@ import typer
 
 from ftplan.cli.base import JsonFlag, SortieDir, _friendly, _print_json, app, err, out
 from ftplan.core.errors import SortieError
-from ftplan.presentation import number
 
 # --------------------------------------------------------------------------- import / validate
 
@@ -120,6 +119,7 @@ def _report_short_period(
     from rich.table import Table
 
     from ftplan.evaluation.shortperiod import check_against_history, require_model, write_figure
+    from ftplan.presentation import number
     from ftplan.sortie.folder import Sortie
 
     if len(sortie_dirs) != 1:

@@ -8,7 +8,6 @@ from typing import Any
 import typer
 
 from ftplan.cli.base import out, print_card
-from ftplan.presentation import number
 
 
 def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> Any:
@@ -39,6 +38,7 @@ def _fly_xplane_headless(
     rref: str | None = None,
 ) -> Any:
     from ftplan.cycle import next_card
+    from ftplan.presentation import number
     from ftplan.sources import XPlaneSource
     from ftplan.telemetry.listener import open_to_all_warning
 
