@@ -342,3 +342,33 @@ def test_an_abort_is_one_line_not_a_traceback(tmp_path, monkeypatch, capsys):
         typer.main.get_command(app).main(["status", str(d)], standalone_mode=True)
     assert e.value.code == 1
     assert capsys.readouterr().err == "ftplan: aborted\n"
+
+
+def test_version_is_one_line_and_exit_0():
+    from ftplan import __version__
+
+    r = _run("--version")
+    assert r.exit_code == 0, r.output
+    assert r.stdout == f"ftplan {__version__}\n"
+
+
+def test_completion_shows_and_installs(tmp_path):
+    r = _run("--show-completion", "bash")
+    assert r.exit_code == 0, r.output
+    assert "complete " in r.stdout and "COMP_WORDS" in r.stdout  # a bash completion script
+    home = tmp_path / "home"
+    home.mkdir()
+    r = runner.invoke(app, ["--install-completion", "bash"], env={"HOME": str(home)})
+    assert r.exit_code == 0, r.output
+    assert "completion" in (home / ".bashrc").read_text()  # sources the installed script
+
+
+def test_no_flag_shows_a_type_in_help():
+    import typer.main
+
+    names = ["", *typer.main.get_command(app).commands]
+    for name in names:
+        r = _run(*([name] if name else []), "--help")
+        assert r.exit_code == 0, (name, r.output)
+        assert "<bool>" not in r.stdout, f"ftplan {name} --help shows <bool>"
+    assert "<int range>" in _run("fly", "--help").stdout  # options with a value keep theirs

@@ -25,11 +25,23 @@ from rich.console import Console
 from ftplan.core.errors import FtplanError
 
 
+def _no_flag_metavars(command: Any) -> None:
+    """Typer's rich help lists a type for every option, `<bool>` for a flag too (its plain help
+    does not); a flag takes no value, so its type column stays empty."""
+    help_option = command.get_help_option(click.Context(command))  # made once, then cached
+    for param in [*command.params, help_option]:
+        if isinstance(param, typer.core.TyperOption) and (param.is_flag or param.count):
+            param.display_type_rich = lambda ctx: None  # type: ignore[method-assign]
+    for sub in getattr(command, "commands", {}).values():
+        _no_flag_metavars(sub)
+
+
 class _OneLineUsageErrors(typer.core.TyperGroup):
     """Typer's own usage errors (unknown option, --port 70000, missing DIR) as the one stderr
     line every other error is, not a 5-line box."""
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+        _no_flag_metavars(self)
         if not standalone_mode:
             return super().main(*args, standalone_mode=False, **kwargs)
         try:
@@ -59,11 +71,32 @@ app = typer.Typer(
         "each planned card, and `ftplan report DIR`. `ftplan status DIR` tells what is next."
     ),
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
     # markdown: docstring paragraphs reflow to the terminal instead of keeping source line breaks
     rich_markup_mode="markdown",
 )
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from ftplan import __version__
+
+        typer.echo(f"ftplan {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    pass
+
 
 # Pipes and files get a wide page so the tables stay readable; a terminal gets its own width.
 out = Console(highlight=False, width=None if sys.stdout.isatty() else 120)
