@@ -75,3 +75,21 @@ def test_report_figures_include_envelope_maps(tmp_path):
     assert "posterior σ of Cm over Mach × α" in res.stdout
     for suffix in ("png", "svg"):
         assert (tmp_path / "f" / f"envelope_s.{suffix}").stat().st_size > 1000
+
+
+def test_cards_per_sortie_are_rounded():
+    """14 cards at M0.50 over 3 sorties: "×4.7", not "×4.66667"; whole counts stay whole."""
+    from ftplan.evaluation.envelope import EnvelopeMap, Track
+
+    track = np.array([0.5, 0.5])
+    tracks = [Track(f"s{i % 3}", i, "planned", 0.5, track, np.array([2.0, 4.0])) for i in range(14)]
+    tracks += [
+        Track(f"s{i}", 1, "baseline", 0.7, track + 0.2, np.array([2.0, 4.0])) for i in range(3)
+    ]
+    env = EnvelopeMap(
+        "mcts", np.linspace(0.5, 1.0, 6), np.linspace(12.0, -4.0, 9), np.ones((9, 6)) * 0.01,
+        tracks, sorties=3, kind="policy",
+    )  # fmt: skip
+    text = envelope_text(env)
+    assert "M0.50 ×4.7" in text and "M0.70 ×1" in text
+    assert "4.66" not in text and "M0.70 ×1.0" not in text

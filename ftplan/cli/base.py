@@ -98,8 +98,10 @@ def _root(
     pass
 
 
-# Pipes and files get a wide page so the tables stay readable; a terminal gets its own width.
-out = Console(highlight=False, width=None if sys.stdout.isatty() else 120)
+# A terminal gets its own width. A pipe or a file gets a page wider than any table, so every
+# table is drawn at its natural width and no line is wrapped: nothing is cut to "…" (issue 25).
+PIPE_WIDTH = 1000
+out = Console(highlight=False, width=None if sys.stdout.isatty() else PIPE_WIDTH)
 err = Console(stderr=True, highlight=False)
 
 F = TypeVar("F", bound=Callable[..., Any])

@@ -47,12 +47,13 @@ def _fly_xplane_headless(
 
     def tick(rec: Any, latest: dict[str, float], link: Any) -> None:
         for line in source.notes():  # which X-Plane map, what in it is unconfirmed
-            out.print(f"  {line}", markup=False)
+            out.print(f"  {line}", markup=False, soft_wrap=True)
         out.print(
             f"  t {rec.elapsed_s:5.1f} s  frames {rec.frames:4d}  link {link.summary()}  "
             f"Nz {number(latest.get('nz_g'), '+.2f')}  M {number(latest.get('mach'), '.3f')}  "
             f"alt {number(latest.get('alt_ft'), '.0f')} ft",
             markup=False,
+            soft_wrap=True,  # one line per tick: a terminal folds it, Rich never breaks it
         )
 
     ac = sortie.settings.aircraft

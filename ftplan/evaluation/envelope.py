@@ -267,7 +267,7 @@ def envelope_text(env: EnvelopeMap) -> str:
     title = f"{env.name}: posterior σ of Cm over Mach × α (Q = 0, δe = trim)"
     if env.sorties > 1:
         title += f", RMS over {env.sorties} sorties"
-    lines = [title, f"  shade ' ' {lo:.4f} … '@' {hi:.4f};  o = flown"]
+    lines = [title, f"  shade ' ' {lo:.4f} to '@' {hi:.4f};  o = flown"]
     for i, alpha in enumerate(a):
         row = "".join(
             (SHADES[int(level[i, j])] + ("o" if flown[i, j] else SHADES[int(level[i, j])]))
@@ -278,10 +278,16 @@ def envelope_text(env: EnvelopeMap) -> str:
     by = env.cards_by_mach()
     counts = Counter({mm: len(ts) / env.sorties for mm, ts in by.items()})
     parts = [
-        f"M{mm:.2f} ×{n:g}{_card_list(by[mm], env.sorties > 1)}" for mm, n in sorted(counts.items())
+        f"M{mm:.2f} ×{_count(n)}{_card_list(by[mm], env.sorties > 1)}"
+        for mm, n in sorted(counts.items())
     ]
     lines.append(f"  cards by Mach{per}: " + ", ".join(parts))
     return "\n".join(lines)
+
+
+def _count(n: float) -> str:
+    """Cards at one Mach, per sortie in a campaign: 8, or a mean such as 4.7 (not 4.66667)."""
+    return f"{n:.0f}" if float(n).is_integer() else f"{n:.1f}"
 
 
 def _mach_axis(m: np.ndarray) -> str:
@@ -353,7 +359,7 @@ def write_envelope_figures(envs: Sequence[EnvelopeMap], out: str | Path) -> list
         for m, b, p in zip(machs, base, plan, strict=True):
             n = len(by[m])
             order = "" if env.sorties > 1 else f" card{'s' * (n > 1)}" + _card_list(by[m], False)
-            top.text(m, b + p, f"×{b + p:g}{order}", ha="left", va="bottom", fontsize=7)
+            top.text(m, b + p, f"×{_count(b + p)}{order}", ha="left", va="bottom", fontsize=7)
         top.set_ylabel("cards" + (" / sortie" if env.sorties > 1 else ""))
         top.set_ylim(0, max([b + p for b, p in zip(base, plan, strict=True)] or [1]) * 1.35)
         label = "sortie"

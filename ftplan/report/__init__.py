@@ -65,6 +65,9 @@ __all__ = [
 ]
 
 
+NATURAL_WIDTH = 1000  # columns: wider than any report table, so none is shrunk
+
+
 @dataclass(frozen=True)
 class Report:
     metrics: list[SortieMetrics]
@@ -88,8 +91,9 @@ class Report:
             *maps,
         ]
 
-    def text(self, width: int = 110) -> str:
-        """Plain-text rendering (for files and logs)."""
+    def text(self, width: int = NATURAL_WIDTH) -> str:
+        """Plain-text rendering (for files and logs): by default a page wider than any table,
+        so each is drawn at its natural width, never cut to "…"."""
         console = Console(width=width, record=True, file=_Null(), color_system=None)
         console.print(Group(*self.renderables()))
         return console.export_text()

@@ -261,7 +261,7 @@ def cumulative_ascii(summary: dict[str, Any], width: int = 56, height: int = 12)
                 x, y = cell(j, v)
                 # two policies on one cell (e.g. identical curves) show as '*'
                 grid[y][x] = "*" if grid[y][x] in letters - {mark} else mark
-    lines = [f"cumulative ΔU vs planner maneuver (±1σ as ':'), {lo:.3f} … {hi:.3f}"]
+    lines = [f"cumulative ΔU vs planner maneuver (±1σ as ':'), {lo:.3f} to {hi:.3f}"]
     for r, row in enumerate(grid):
         label = f"{hi:7.3f} |" if r == 0 else (f"{lo:7.3f} |" if r == height - 1 else "        |")
         lines.append(label + "".join(row))
