@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from pathlib import Path
 from typing import Annotated, Any
@@ -184,38 +185,43 @@ def campaign(
         from ftplan.sim.truths import parse_truths
 
         zoo = parse_truths(truths)
+    from ftplan.cli.campaign_progress import CampaignProgress
+
     t0 = time.monotonic()
-    with err.status("flying sorties ...") as st:
+    total = runs * len(pols) * len(profs) * len(budgets or [None]) * len(zoo or [None])
+    with err.status("flying sorties ...") as st, contextlib.ExitStack() as stack:
+        executor = None
+        if scheduler is not None:  # issue 11: Dask; workers get absolute paths
+            from ftplan.campaign.cluster import dask_executor
 
-        def progress(done: int, total: int, name: str) -> None:
-            st.update(f"flying sorties: {done}/{total} done (last: {name})")
-            if not err.is_terminal:  # a log gets one line per finished sortie
-                typer.echo(f"{time.monotonic() - t0:6.0f} s  {done}/{total}  {name}", err=True)
-
-        with contextlib.ExitStack() as stack:
-            executor = None
-            if scheduler is not None:  # issue 11: Dask; workers get absolute paths
-                from ftplan.campaign.cluster import dask_executor
-
-                st.update(f"connecting to {scheduler} ...")
-                executor = stack.enter_context(dask_executor(scheduler, workers))
-                out_dir, config = out_dir.resolve(), config and config.resolve()
-            result = run_campaign(
-                out_dir,
-                pols,
-                runs,
-                workers=workers,
-                seed=seed,
-                planner_maneuvers=planner_maneuvers,
-                config=config,
-                executor=executor,
-                progress=progress,
-                profiles=profs,
-                fuel_budget_lb=fuel_budget,
-                fuel_reserve_lb=fuel_reserve,
-                fuel_budgets=budgets,
-                truths=zoo,
-            )
+            st.update(f"connecting to {scheduler} ...")
+            executor = stack.enter_context(dask_executor(scheduler, workers))
+            out_dir, config = out_dir.resolve(), config and config.resolve()
+        where = (
+            f"on {scheduler}"
+            if scheduler
+            else f"in {min(workers or os.cpu_count() or 1, total)} processes"
+        )
+        # a sortie takes a minute or more: say what is going on long before the first ends
+        progress = stack.enter_context(
+            CampaignProgress(st, out_dir, f"{total} sorties {where}", total, not err.is_terminal)
+        )
+        result = run_campaign(
+            out_dir,
+            pols,
+            runs,
+            workers=workers,
+            seed=seed,
+            planner_maneuvers=planner_maneuvers,
+            config=config,
+            executor=executor,
+            progress=progress.finished,
+            profiles=profs,
+            fuel_budget_lb=fuel_budget,
+            fuel_reserve_lb=fuel_reserve,
+            fuel_budgets=budgets,
+            truths=zoo,
+        )
     wall = time.monotonic() - t0
     for name, msg in result.failures:  # typer.echo: rich would wrap a long path mid-message
         typer.echo(f"ftplan: sortie {name} failed: {' '.join(msg.split())}", err=True)
