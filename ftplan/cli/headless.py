@@ -8,7 +8,6 @@ from typing import Any
 import typer
 
 from ftplan.cli.base import out, print_card
-from ftplan.presentation import number
 
 
 def _fly_sim_headless(sortie: Any, realtime: float | None, force: bool) -> Any:
@@ -39,6 +38,7 @@ def _fly_xplane_headless(
     rref: str | None = None,
 ) -> Any:
     from ftplan.cycle import next_card
+    from ftplan.presentation import number
     from ftplan.sources import XPlaneSource
     from ftplan.telemetry.listener import open_to_all_warning
 
@@ -47,12 +47,13 @@ def _fly_xplane_headless(
 
     def tick(rec: Any, latest: dict[str, float], link: Any) -> None:
         for line in source.notes():  # which X-Plane map, what in it is unconfirmed
-            out.print(f"  {line}", markup=False)
+            out.print(f"  {line}", markup=False, soft_wrap=True)
         out.print(
             f"  t {rec.elapsed_s:5.1f} s  frames {rec.frames:4d}  link {link.summary()}  "
             f"Nz {number(latest.get('nz_g'), '+.2f')}  M {number(latest.get('mach'), '.3f')}  "
             f"alt {number(latest.get('alt_ft'), '.0f')} ft",
             markup=False,
+            soft_wrap=True,  # one line per tick: a terminal folds it, Rich never breaks it
         )
 
     ac = sortie.settings.aircraft
