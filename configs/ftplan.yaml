@@ -80,6 +80,15 @@ gp:                                # Sec. IV-C
   refit: every_update              # paper: baseline (hyperparameters frozen at fit-baseline)
   refit_max_iterations: 3          # L-BFGS-B iterations of one warm-started refit
   refit_growth: 0.25               # refit once n grew by this fraction since the last refit
+  # the belief past n = sparse_above (issue 23): exact, or sparse (SGPR, Titsias 2009; needs
+  # map-lbfgsb; with gp.trend or q-bar noise the GP stays exact) with inducing_points inducing
+  # inputs (the evaluation grid plus greedy-variance picks from the data). Today's sorties end at
+  # n ~ 2,500-3,500 and never reach the switch (the exact GP, bit for bit); a test program of
+  # ten sorties (35,000-50,000 samples) crosses it. At n = 3,000-4,000 the sparse J_acq is within
+  # 2.2% of the exact GP's, same argmax, and its plan ~half the exact one's (bench scale).
+  kind: sparse                     # paper: exact
+  sparse_above: 4000
+  inducing_points: 1000
 
 lift_model:                        # Appendix A
   mach_transition: 1.0             # M_t

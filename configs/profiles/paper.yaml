@@ -8,6 +8,7 @@ feasibility:
   prune: false                     # every action-space card is a candidate
   tolerance_g: 0.0
 gp:                                # Sec. IV-C
+  kind: exact                      # the exact GP at every n
   optimizer: nelder-mead           # on log length scales
   length_scale_bounds: [0.01, 100.0]
   max_fit_points: 0                # all points

@@ -114,6 +114,9 @@ def posterior_gradient(
     idx = dims_index(dims)
     if xs.shape[1] != belief.x.shape[1]:
         raise ValueError(f"states must be (m, {belief.x.shape[1]}), got {xs.shape}")
+    own = getattr(belief, "posterior_gradient", None)
+    if callable(own):  # the sparse belief's, on its inducing features (belief/sparse.py)
+        return own(xs, idx)
     chol = belief.cholesky
     # Ky^-1 (y - m(X)) from public parts only (R&W Alg. 2.1 step 3)
     alpha = sla.cho_solve((chol, True), belief.y - belief.mean(belief.x), check_finite=False)

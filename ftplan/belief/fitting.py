@@ -15,6 +15,7 @@ GPBelief.fit (belief/gp.py) builds the posterior from what `fit_hyperparameters`
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -63,15 +64,18 @@ def fit_hyperparameters(
     start: Fitted | None,
     extra: np.ndarray | None = None,
     noise_scale: np.ndarray | None = None,
+    evidence: Callable[..., tuple[float, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """(length scales, signal variance, noise variance, fit report) by gp.optimizer.
 
     extra: a fixed covariance added to the Matern part (the integrated-out trend,
-    belief/trend.py); noise_scale: sigma^2 = sigma_n^2 noise_scale per point (belief/noise.py).
+    belief/trend.py); noise_scale: sigma^2 = sigma_n^2 noise_scale per point (belief/noise.py);
+    evidence (map-lbfgsb, neither of those): replaces the log marginal likelihood (the sparse
+    belief's collapsed bound, belief/sparse_bound.py).
     """
     if gp.optimizer == "nelder-mead":
         return _fit_nelder_mead(z, resid, gp, start, extra, noise_scale)
-    return _fit_map(z, resid, gp, start, extra, noise_scale)
+    return _fit_map(z, resid, gp, start, extra, noise_scale, evidence)
 
 
 def _fit_nelder_mead(
@@ -145,6 +149,7 @@ def _fit_map(
     start: Fitted | None,
     extra: np.ndarray | None = None,
     noise_scale: np.ndarray | None = None,
+    evidence: Callable[..., tuple[float, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, float, float, dict[str, float | int | bool]]:
     """MAP by L-BFGS-B with analytic gradients (belief/hyper.py). A cold fit starts at the
     length-scale prior's mode (or gp.initial_length_scale), s2 = var(resid) and sigma_n^2 =
@@ -192,6 +197,7 @@ def _fit_map(
             max_iterations=max_iterations,
             extra=extra,
             noise_scale=noise_scale,
+            evidence=evidence,
         )
     h = res.hyper
     report = {

@@ -20,6 +20,7 @@ the coordinates that are optimised (no Jacobian term).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -184,10 +185,12 @@ def fit_map(
     tolerance: tuple[float, float] = (1e-7, 1e-3),
     extra: np.ndarray | None = None,
     noise_scale: np.ndarray | None = None,
+    evidence: Callable[..., tuple[float, np.ndarray]] | None = None,
 ) -> MapResult:
     """Maximise log p(y | theta) + log p(theta) by L-BFGS-B from `start` and `restarts` more
     starting points drawn from the priors (or around `start` where a prior is off).
-    `tolerance` is L-BFGS-B's (ftol, gtol)."""
+    `tolerance` is L-BFGS-B's (ftol, gtol). `evidence` replaces the log marginal likelihood
+    (same signature; the sparse belief's collapsed bound, belief/sparse_bound.py)."""
     n, d = z.shape
     noise = None if fit_noise else start.noise_variance
     bounds = [tuple(np.log(length_scale_bounds))] * d + [tuple(np.log(signal_variance_bounds))]
@@ -203,9 +206,12 @@ def fit_map(
         calls += 1
         for j in jit:
             try:
-                lml, g = log_marginal_likelihood_and_grad(
-                    theta, z, resid, noise, j, extra, noise_scale
-                )
+                if evidence is not None:
+                    lml, g = evidence(theta, z, resid, noise, j)
+                else:
+                    lml, g = log_marginal_likelihood_and_grad(
+                        theta, z, resid, noise, j, extra, noise_scale
+                    )
                 break
             except np.linalg.LinAlgError:
                 continue
@@ -241,7 +247,12 @@ def fit_map(
     assert best is not None
     theta = np.asarray(best.x, float)
     try:  # the plain log marginal likelihood at the optimum (fit reports, oracle tests)
-        lml = log_marginal_likelihood_and_grad(theta, z, resid, noise, 0.0, extra, noise_scale)[0]
+        if evidence is not None:
+            lml = evidence(theta, z, resid, noise, jit[-1])[0]
+        else:
+            lml = log_marginal_likelihood_and_grad(theta, z, resid, noise, 0.0, extra, noise_scale)[
+                0
+            ]
     except np.linalg.LinAlgError:
         lml = math.nan
     return MapResult(

@@ -10,6 +10,7 @@ BENCHES = {
     "fit": "GP hyperparameter fit: Nelder-Mead (paper) vs MAP L-BFGS-B cold and warm refit",
     "sim": "stand-in speed (simulated s per wall s, pilot + 5 Hz UDP)",
     "listen": "listener throughput on loopback (packets/s, nothing lost)",
+    "scale": "the sparse belief at 2,000-100,000 samples, the exact GP beside it where it runs",
 }
 
 

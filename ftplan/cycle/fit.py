@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from ftplan.belief.calibration import belief_calibration
-from ftplan.belief.gp import GPBelief
+from ftplan.belief.kinds import fit_belief
 from ftplan.belief.trend import maneuver_trims
 from ftplan.core.fileio import now_iso
 from ftplan.cycle.cost import fit_models
@@ -32,8 +32,9 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     parts = [gp_training_data(t, settings) for t in tels]
     x = np.vstack([p[0] for p in parts])
     y = np.concatenate([p[1] for p in parts])
-    belief = GPBelief.fit(x, y, settings, trims=maneuver_trims(tels, settings))
     grid = np.asarray(evaluation_grid(settings, models), dtype=float)
+    # gp.kind: the exact GP, or the sparse one (the grid anchors its inducing inputs)
+    belief = fit_belief(x, y, settings, anchors=grid, trims=maneuver_trims(tels, settings))
     reach = None  # evaluation_grid.weights: reachable weighs what the candidates can reach
     if settings.evaluation_grid.weights == "reachable":
         reach = [c.states for c in candidates(sortie, models)]

@@ -11,6 +11,7 @@ import numpy as np
 
 from ftplan.belief.calibration import HeldOutCheck, belief_calibration, heldout_check
 from ftplan.belief.gp import GPBelief
+from ftplan.belief.kinds import at_size
 from ftplan.core.errors import SortieError
 from ftplan.core.fileio import atomic_write_yaml
 from ftplan.cycle.cost import predicted_vs_flown, refit_on_flown
@@ -75,6 +76,7 @@ def _condition(sortie: Sortie, d: Debrief, x: np.ndarray, y: np.ndarray, method:
     belief = _ingest(sortie, previous, state.belief, x, y)
     if belief.n == n_before:
         heldout = None
+    belief = at_size(belief, sortie.settings, state.grid)  # gp.sparse_above: exact -> sparse
     refit = _refit_due(sortie, previous, belief.n)
     if refit:
         belief = belief.refit(sortie.settings)

@@ -156,6 +156,10 @@ def wivr(
 def _wivr(
     belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
+    if getattr(belief, "kind", "exact") == "sparse":  # the SGPR belief (issue 23)
+        from ftplan.planners.sparse_wivr import sparse_wivr
+
+        return sparse_wivr(belief, trajectories, grid)
     kern = belief.kernel
     chol = belief.cholesky
     zt = belief.train_scaled
@@ -166,6 +170,39 @@ def _wivr(
         w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
         return np.zeros((0, n_eval)), np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0)
 
+    zu, groups = candidate_union(belief, trajectories)
+    u = zu.shape[0]
+
+    # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
+    # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
+    wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
+    w, v = wv[:, :n_eval], wv[:, n_eval:]
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
+    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
+    # are states, so a candidate's block is a contiguous row gather.
+    ct = kern(zu, zg)
+    ct -= v.T @ w
+    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
+    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
+    # else per candidate.
+    s_all = None
+    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
+        s_all = kern(zu)
+        s_all -= v.T @ v
+
+    noise = belief.noise_variance
+    dvar = np.empty((len(trajectories), n_eval))
+    for a, (idx, counts) in enumerate(groups):
+        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, belief.jitter)
+    np.clip(dvar, 0.0, var_g, out=dvar)
+    return dvar, var_g
+
+
+def candidate_union(
+    belief: GPBelief, trajectories: list[np.ndarray]
+) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """(zu, groups): the distinct scaled states U of all candidates, numbered in order of first
+    appearance, and per candidate its rows of U and their multiplicities (module doc)."""
     # Union U of distinct states over all candidates (exact merge of repeats, see module doc).
     scaled = [belief.scaled(np.atleast_2d(t)) for t in trajectories]
     sizes = np.array([s.shape[0] for s in scaled])
@@ -186,15 +223,6 @@ def _wivr(
     zu = allz[first]
     u = zu.shape[0]
 
-    # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
-    # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
-    wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
-    w, v = wv[:, :n_eval], wv[:, n_eval:]
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
-    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
-    # are states, so a candidate's block is a contiguous row gather.
-    ct = kern(zu, zg)
-    ct -= v.T @ w
     # Each candidate's distinct states and their multiplicities, in one 1-D unique.
     owner = np.repeat(np.arange(sizes.size), sizes)
     pairs, multiplicity = np.unique(owner * u + inverse, return_counts=True)
@@ -203,20 +231,7 @@ def _wivr(
         (pairs[lo:hi] - a * u, multiplicity[lo:hi])
         for a, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))
     ]
-    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
-    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
-    # else per candidate.
-    s_all = None
-    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
-        s_all = kern(zu)
-        s_all -= v.T @ v
-
-    noise = belief.noise_variance
-    dvar = np.empty((len(trajectories), n_eval))
-    for a, (idx, counts) in enumerate(groups):
-        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, belief.jitter)
-    np.clip(dvar, 0.0, var_g, out=dvar)
-    return dvar, var_g
+    return zu, groups
 
 
 def _candidate_reduction(

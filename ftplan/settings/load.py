@@ -21,6 +21,7 @@ from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints, value_range
 from ftplan.settings.types import (
     BASE_PROFILE,
+    GP_KINDS,
     GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
@@ -300,6 +301,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         )
     for key, allowed in (
         ("optimizer", GP_OPTIMIZERS),
+        ("kind", GP_KINDS),
         ("scaling", GP_SCALINGS),
         ("refit", GP_REFITS),
         ("length_scale_prior", LENGTH_SCALE_PRIORS),
@@ -327,6 +329,8 @@ def _check_semantics(s: Settings, file: str) -> None:
         raise ConfigError(
             f"{file}: gp.optimizer: nelder-mead fits no priors; priors need map-lbfgsb"
         )
+    if s.gp.kind == "sparse" and s.gp.optimizer != "map-lbfgsb":
+        raise ConfigError(f"{file}: gp.kind: sparse fits by the collapsed bound; needs map-lbfgsb")
     if s.aircraft.envelope is not None:
         for f in dataclasses.fields(Envelope):
             lo_e, hi_e = getattr(s.aircraft.envelope, f.name)

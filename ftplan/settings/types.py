@@ -84,6 +84,7 @@ class EvaluationGrid:
 
 GP_SCALINGS = ("data", "envelope")
 GP_OPTIMIZERS = ("nelder-mead", "map-lbfgsb")
+GP_KINDS = ("exact", "sparse")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
@@ -139,6 +140,11 @@ class GPSettings:
     noise_qbar_ref_psf: float = field(default=300.0, metadata=value_range(0.0, None, open_lo=True))
     # hold a fitted sigma_n^2 at or above the trend's own (weighted) residual variance
     noise_floor_from_trend: bool = False
+    # issue 23: exact, or sparse (SGPR, belief/sparse.py) once n exceeds sparse_above, with
+    # inducing_points inducing inputs (the evaluation grid included); see belief/kinds.py
+    kind: str = "exact"
+    sparse_above: int = field(default=0, metadata=value_range(0, None))
+    inducing_points: int = field(default=1000, metadata=value_range(16, 4000))
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ import numpy as np
 from ftplan.aero import AeroModels
 from ftplan.belief import STATE_NAMES
 from ftplan.belief.gp import GPBelief
+from ftplan.belief.kinds import belief_from_npz
 from ftplan.core.errors import FtplanError, SortieError
 from ftplan.core.fileio import (
     atomic_write_json,
@@ -95,7 +96,7 @@ def load_belief(path: Path) -> GPBelief:
     read_npz(path, ("x", "y", "length_scales"))  # one-line error for a missing/corrupt file
     key = stat_key(where)
     try:
-        belief = GPBelief.from_npz(path)
+        belief = belief_from_npz(path)
     except FtplanError as e:
         raise SortieError(str(e)) from None
     if key is not None and key == stat_key(where):  # what was read is what is there now

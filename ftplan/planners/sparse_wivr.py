@@ -1,0 +1,76 @@
+"""wIVR under the sparse belief (belief/sparse.py), batched over candidates as the exact path
+(acquisition.py) is.
+
+The sparse posterior is itself a GP, with covariance (Titsias 2009's predictive)
+
+    Sigma(p, q) = k(p, q) - phi_p^T phi_q + psi_p^T psi_q,   phi = Lz^-1 k(Z, .), psi = La^-1 phi,
+
+and a candidate's hypothetical noisy observations at states C condition it exactly as on the
+exact path (R&W eq. 2.24 with the current posterior as the prior):
+
+    dvar_a(g) = s_a(g)^T (S_a + sigma_n^2 I)^-1 s_a(g),  S_a = Sigma(C, C),  s_a(g) = Sigma(C, g).
+
+With Z = X this is the exact wIVR. (Updating only q(u), A' = A + beta Phi_C Phi_C^T, i.e.
+tr(S^-1 W^T C W) with S = sigma_n^2 I + Phi_C^T A^-1 Phi_C, credits a candidate only with what
+the inducing inputs can carry: it differed from the exact GP's J_acq by 20-50% at n = 2,000-3,000
+with M = 600-1,500, while the form here stays within a few %, `python -m ftplan.bench scale`.)
+Sigma = K - phi^T R phi with R = I - A^-1 made once per belief; the plan's one large step is
+phi = Lz^-1 K(Z, [G U]) and R phi for the grid and the union U of all candidates' distinct
+states, O(M^2 (N + |U|)), independent of n; per candidate a Cholesky of S_a and one solve
+against its rows of Sigma(U, G). Repeated
+states are merged exactly (noise / count), as on the exact path.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ftplan.belief.cholesky import lower_solve
+from ftplan.planners.acquisition import _cholesky, candidate_union
+
+if TYPE_CHECKING:
+    from ftplan.belief.sparse import SparseGPBelief
+
+
+def sparse_wivr(
+    belief: SparseGPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(dvar (A, N_eval), current latent variance at the grid (N_eval,))."""
+    zg = belief.scaled(grid)
+    n_eval = zg.shape[0]
+    if not trajectories:
+        return np.zeros((0, n_eval)), belief.latent_variance(grid)
+    zu, groups = candidate_union(belief, trajectories)
+    u = zu.shape[0]
+    kern = belief.kernel
+    # Sigma(p, q) = k(p, q) - phi_p^T R phi_q, R = I - A^-1 (SparseGPBelief.reduction_matrix):
+    # one triangular solve and one gemm over [G U], the plan's O(M^2 (N + |U|)) step
+    phi = belief.phi(np.vstack([zg, zu]))
+    rphi = belief.reduction_matrix() @ phi
+    phi_g, phi_u, rphi_g, rphi_u = (
+        phi[:, :n_eval],
+        phi[:, n_eval:],
+        rphi[:, :n_eval],
+        rphi[:, n_eval:],
+    )
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", phi_g, rphi_g), 0.0)
+    ct = kern(zu, zg)  # Sigma(U, G), rows are states
+    ct -= rphi_u.T @ phi_g
+    s_all = None
+    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
+        s_all = kern(zu)
+        s_all -= rphi_u.T @ phi_u
+    noise = belief.noise_variance
+    dvar = np.empty((len(trajectories), n_eval))
+    for a, (idx, counts) in enumerate(groups):
+        if s_all is not None:
+            s = s_all[np.ix_(idx, idx)]
+        else:
+            s = kern(zu[idx]) - rphi_u[:, idx].T @ phi_u[:, idx]
+        s[np.diag_indices_from(s)] += noise / counts
+        t = lower_solve(_cholesky(s, belief.jitter), ct[idx])
+        dvar[a] = np.einsum("ij,ij->j", t, t)
+    np.clip(dvar, 0.0, var_g, out=dvar)
+    return dvar, var_g
