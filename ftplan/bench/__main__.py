@@ -11,6 +11,7 @@ BENCHES = {
     "sim": "stand-in speed (simulated s per wall s, pilot + 5 Hz UDP)",
     "listen": "listener throughput on loopback (packets/s, nothing lost)",
     "startup": "`ftplan --help` CPU vs `import numpy, typer`, side by side",
+    "scale": "the sparse belief at 2,000-100,000 samples, the exact GP beside it where it runs",
 }
 
 

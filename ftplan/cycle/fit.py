@@ -10,39 +10,18 @@ import time
 import numpy as np
 
 from ftplan.belief.calibration import belief_calibration
-from ftplan.belief.gp import GPBelief
-from ftplan.belief.trend import TrimTable, maneuver_trims
+from ftplan.belief.kinds import fit_belief
+from ftplan.belief.trend import maneuver_trims
 from ftplan.core.errors import SortieError
 from ftplan.core.fileio import now_iso
 from ftplan.cycle.cost import fit_models
 from ftplan.cycle.plan import candidates
 from ftplan.evaluation.metrics import grid_rmse, weighted_rmse
 from ftplan.planners.acquisition import evaluation_grid, grid_weights, weighted_uncertainty
-from ftplan.settings import Settings
 from ftplan.sortie.data import clean_telemetry, gp_training_data, grid_truth
 from ftplan.sortie.fitrecord import FitSummary
 from ftplan.sortie.folder import Phase, Sortie
 from ftplan.sortie.prior import prior_belief, prior_sorties, prior_training_data
-
-# The exact GP costs O(n^3) per fit and O(n^2) per grid prediction. A program's sortie starts
-# from every sample flown so far, so n grows by ~a sortie's samples each time. The scalable
-# belief (its own issue) plugs in here: above this many points fit_belief is to hand the data
-# to it instead; None = the exact GP at every n (today's only belief).
-SPARSE_SWITCH_N: int | None = None
-
-
-def fit_belief(
-    x: np.ndarray,
-    y: np.ndarray,
-    settings: Settings,
-    start: GPBelief | None,
-    trims: TrimTable | None,
-) -> GPBelief:
-    """The belief fit-baseline starts the sortie from: hyperparameters fitted cold, or warm-
-    started from `start` (a program's previous sortie: its scaling, mean and hyperparameters)."""
-    if SPARSE_SWITCH_N is not None and y.size > SPARSE_SWITCH_N:  # pragma: no cover - the hook
-        raise NotImplementedError("the scalable belief is not in this tree yet")
-    return GPBelief.fit(x, y, settings, start=start, trims=trims)
 
 
 def fit_baseline(sortie: Sortie) -> FitSummary:
@@ -62,8 +41,11 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
         raise SortieError(f"{sortie.path}: no baseline and no prior data to fit the model on")
     every = [*(t for p in prior for t in p.tels), *tels]
     start = prior_belief(sortie) if prior else None
-    belief = fit_belief(x, y, settings, start, maneuver_trims(every, settings))
     grid = np.asarray(evaluation_grid(settings, models), dtype=float)
+    # gp.kind: the exact GP, or the sparse one (the grid anchors its inducing inputs)
+    belief = fit_belief(
+        x, y, settings, anchors=grid, trims=maneuver_trims(every, settings), start=start
+    )
     reach = None  # evaluation_grid.weights: reachable weighs what the candidates can reach
     if settings.evaluation_grid.weights == "reachable":
         reach = [c.states for c in candidates(sortie, models)]
