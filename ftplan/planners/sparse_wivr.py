@@ -28,7 +28,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ftplan.belief.cholesky import lower_solve
-from ftplan.core.threads import all_blas_threads
 from ftplan.planners.acquisition import _cholesky, candidate_union
 
 if TYPE_CHECKING:
@@ -48,11 +47,8 @@ def sparse_wivr(
     kern = belief.kernel
     # Sigma(p, q) = k(p, q) - phi_p^T R phi_q, R = I - A^-1 (SparseGPBelief.reduction_matrix):
     # one triangular solve and one gemm over [G U], the plan's O(M^2 (N + |U|)) step
-    with all_blas_threads():  # the large steps divide over the cores, the rest stays on one
-        phi = belief.phi(np.vstack([zg, zu]))
-        rphi = belief.reduction_matrix() @ phi
-        ct = kern(zu, zg)  # Sigma(U, G), rows are states
-        ct -= rphi[:, n_eval:].T @ phi[:, :n_eval]
+    phi = belief.phi(np.vstack([zg, zu]))
+    rphi = belief.reduction_matrix() @ phi
     phi_g, phi_u, rphi_g, rphi_u = (
         phi[:, :n_eval],
         phi[:, n_eval:],
@@ -60,6 +56,8 @@ def sparse_wivr(
         rphi[:, n_eval:],
     )
     var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", phi_g, rphi_g), 0.0)
+    ct = kern(zu, zg)  # Sigma(U, G), rows are states
+    ct -= rphi_u.T @ phi_g
     s_all = None
     if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
         s_all = kern(zu)
