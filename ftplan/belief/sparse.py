@@ -32,7 +32,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
-from ftplan.belief.cholesky import lower_solve
+from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
@@ -235,6 +235,7 @@ class SparseGPBelief:
         # mean weights on K(Z, x*): Lz^-T A^-1 b
         self._alpha = sla.solve_triangular(self._lz, self._aw, lower=True, trans="T")
         self._dmat: np.ndarray | None = None  # reduction_matrix, made when first needed
+        self._rfac: np.ndarray | None = None  # reduction_factor, made when first needed
 
     def reduction_matrix(self) -> np.ndarray:
         """R = I - A^-1 (M, M), so the posterior covariance is Sigma(p, q) = k(p, q) -
@@ -251,6 +252,15 @@ class SparseGPBelief:
             r[np.diag_indices_from(r)] += 1.0
             self._dmat = r
         return self._dmat
+
+    def reduction_factor(self) -> np.ndarray:
+        """Lower L with L L^T = R (+ a jitter of at most 1e-10: R is only semi-definite where
+        no data are), so phi_p^T R phi_q = w_p^T w_q with w = L^T phi: one triangular multiply
+        instead of a gemm with R, and every covariance the wIVR forms a Gram matrix."""
+        if self._rfac is None:
+            r = self.reduction_matrix()
+            self._rfac = cholesky_with_jitter(r, 0.0, (0.0, 1e-12, 1e-10))[0]
+        return self._rfac
 
     # ------------------------------------------------------------------ posterior
 

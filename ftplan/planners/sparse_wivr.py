@@ -14,11 +14,11 @@ With Z = X this is the exact wIVR. (Updating only q(u), A' = A + beta Phi_C Phi_
 tr(S^-1 W^T C W) with S = sigma_n^2 I + Phi_C^T A^-1 Phi_C, credits a candidate only with what
 the inducing inputs can carry: it differed from the exact GP's J_acq by 20-50% at n = 2,000-3,000
 with M = 600-1,500, while the form here stays within a few %, `python -m ftplan.bench scale`.)
-Sigma = K - phi^T R phi with R = I - A^-1 made once per belief; the plan's one large step is
-phi = Lz^-1 K(Z, [G U]) and R phi for the grid and the union U of all candidates' distinct
-states, O(M^2 (N + |U|)), independent of n; per candidate a Cholesky of S_a and one solve
-against its rows of Sigma(U, G). Repeated
-states are merged exactly (noise / count), as on the exact path.
+Sigma = K - w^T w with w = L^T phi, L L^T = R = I - A^-1 made once per belief; the plan's one
+large step is phi = Lz^-1 K(Z, [G U]) and w = L^T phi for the grid and the union U of all
+candidates' distinct states, O(M^2 (N + |U|)), independent of n; per candidate a Cholesky of
+S_a and one solve against its rows of Sigma(U, G). Repeated states are merged exactly
+(noise / count), as on the exact path.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.linalg import blas
 
 from ftplan.belief.cholesky import lower_solve
 from ftplan.planners.acquisition import _cholesky, candidate_union
@@ -45,30 +46,29 @@ def sparse_wivr(
     zu, groups = candidate_union(belief, trajectories)
     u = zu.shape[0]
     kern = belief.kernel
-    # Sigma(p, q) = k(p, q) - phi_p^T R phi_q, R = I - A^-1 (SparseGPBelief.reduction_matrix):
-    # one triangular solve and one gemm over [G U], the plan's O(M^2 (N + |U|)) step
-    phi = belief.phi(np.vstack([zg, zu]))
-    rphi = belief.reduction_matrix() @ phi
-    phi_g, phi_u, rphi_g, rphi_u = (
-        phi[:, :n_eval],
-        phi[:, n_eval:],
-        rphi[:, :n_eval],
-        rphi[:, n_eval:],
-    )
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", phi_g, rphi_g), 0.0)
+    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1
+    # (SparseGPBelief.reduction_factor): one triangular solve and one triangular multiply over
+    # [G U], the plan's O(M^2 (N + |U|)) step, then Gram products only
+    w = belief.phi(np.vstack([zg, zu]))
+    # L^T phi in phi's memory: from the right on phi^T (its bytes in Fortran order), as
+    # lower_solve does; from the left LAPACK would copy phi first
+    w = blas.dtrmm(1.0, belief.reduction_factor(), w.T, side=1, lower=1, overwrite_b=1).T
+    w_g, w_u = w[:, :n_eval], w[:, n_eval:]
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w_g, w_g), 0.0)
     ct = kern(zu, zg)  # Sigma(U, G), rows are states
-    ct -= rphi_u.T @ phi_g
+    ct -= w_u.T @ w_g
     s_all = None
     if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
         s_all = kern(zu)
-        s_all -= rphi_u.T @ phi_u
+        s_all -= w_u.T @ w_u
     noise = belief.noise_variance
     dvar = np.empty((len(trajectories), n_eval))
     for a, (idx, counts) in enumerate(groups):
         if s_all is not None:
             s = s_all[np.ix_(idx, idx)]
         else:
-            s = kern(zu[idx]) - rphi_u[:, idx].T @ phi_u[:, idx]
+            wa = w_u[:, idx]
+            s = kern(zu[idx]) - wa.T @ wa
         s[np.diag_indices_from(s)] += noise / counts
         t = lower_solve(_cholesky(s, belief.jitter), ct[idx])
         dvar[a] = np.einsum("ij,ij->j", t, t)
