@@ -21,20 +21,17 @@ with phi = Lz^-1 k(Z, x*). stat_a and stat_b can be rebuilt from x and y (they a
 
 from __future__ import annotations
 
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ftplan.belief.gp import NPZ_FORMAT, BeliefFileError, GPBelief
+from ftplan.belief.gp import BeliefFileError, GPBelief
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
-from ftplan.belief.sparse import SparseGPBelief
-from ftplan.core.durability import sync_file
+from ftplan.belief.sparse import STATS, SparseGPBelief
 from ftplan.core.errors import NumericalError
 
 if TYPE_CHECKING:
@@ -42,7 +39,6 @@ if TYPE_CHECKING:
     from ftplan.settings import Settings
 
 Belief = GPBelief | SparseGPBelief
-_STATS = ("a", "b", "phi2", "rr", "n")
 
 
 def wants_sparse(settings: Settings, n: int) -> bool:
@@ -79,41 +75,6 @@ def at_size(belief: Belief, settings: Settings, anchors: np.ndarray | None = Non
     return belief
 
 
-def save_sparse(belief: SparseGPBelief, path: str | Path) -> None:
-    """Write the sparse belief (module doc) as a plain NPZ, atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    s = belief._stats
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(
-                f,
-                format=np.int64(NPZ_FORMAT),
-                kind=np.array("sparse"),
-                x=belief.x,
-                y=belief.y,
-                length_scales=belief.kernel.length_scales,
-                signal_variance=np.float64(belief.kernel.signal_variance),
-                noise_variance=np.float64(belief.noise_variance),
-                scale_lower=belief.scaling.lower,
-                scale_upper=belief.scaling.upper,
-                mean_theta=np.asarray(belief.mean.theta, float),
-                mean_chord_ft=np.float64(belief.mean.mean_chord_ft),
-                jitter=np.asarray(belief.jitter, float),
-                inducing=belief.inducing,
-                inducing_jitter=np.float64(belief.jitter_used),
-                anchors=belief.anchors,
-                **{f"stat_{k}": np.asarray(s[k]) for k in _STATS},
-            )
-            f.flush()
-            sync_file(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def belief_from_npz(path: str | Path) -> Belief:
     """model/gp.npz of either kind (a file without `kind` is the exact GP's)."""
     path = Path(path)
@@ -127,7 +88,7 @@ def belief_from_npz(path: str | Path) -> Belief:
         raise BeliefFileError(f"{path}: cannot read GP belief ({e})") from None
     need = ["x", "y", "length_scales", "signal_variance", "noise_variance", "scale_lower"]
     need += ["scale_upper", "mean_theta", "mean_chord_ft", "jitter", "inducing"]
-    need += ["inducing_jitter", "anchors", *(f"stat_{k}" for k in _STATS)]
+    need += ["inducing_jitter", "anchors", *(f"stat_{k}" for k in STATS)]
     missing = [k for k in need if k not in data]
     if missing:
         raise BeliefFileError(f"{path}: not a ftplan sparse belief (missing {', '.join(missing)})")
@@ -144,7 +105,7 @@ def belief_from_npz(path: str | Path) -> Belief:
             inducing=data["inducing"],
             anchors=data["anchors"],
             jitter=tuple(float(v) for v in data["jitter"]),
-            stats={k: data[f"stat_{k}"] for k in _STATS},
+            stats={k: data[f"stat_{k}"] for k in STATS},
             inducing_jitter=float(data["inducing_jitter"]),
         )
     except (ValueError, TypeError, IndexError, KeyError, NumericalError) as e:

@@ -16,10 +16,9 @@ update is O(n_new M^2 + M^3) and exact given Z and the hyperparameters; a refit 
 hyperparameters, Z chosen again) rebuilds A and b from the stored data in O(n M^2).
 
 Z: the anchors (the cycle passes the evaluation grid, where wIVR measures the variance), then
-greedy picks from the data until M (gp.inducing_points, anchors included): each the sample
-whose prior variance the points chosen so far explain least (a pivoted Cholesky of K on the
-current hyperparameters), so Z covers the flown envelope on the kernel's own scale and the
-bound's trace term tr(Knn - Qnn) falls fastest. Z is chosen at the switch and at each refit.
+greedy picks from the data until M (gp.inducing_points, anchors included): the sample whose
+prior variance the points so far explain least (pivoted Cholesky on the current hyperparameters,
+belief/sparse_inducing.py). Z is chosen at the switch and at each refit.
 """
 
 from __future__ import annotations
@@ -34,6 +33,7 @@ from scipy.linalg import lapack
 
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
+from ftplan.belief.gp import NPZ_FORMAT
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
@@ -44,7 +44,10 @@ from ftplan.belief.sparse_inducing import (
     greedy_variance_inducing,
 )
 from ftplan.core.errors import NumericalError
+from ftplan.core.fileio import atomic_write_npz_uncompressed
 from ftplan.core.threads import one_blas_thread
+
+STATS = ("a", "b", "phi2", "rr", "n")  # the sufficient statistics a sparse gp.npz keeps
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -345,10 +348,19 @@ class SparseGPBelief:
         return self
 
     def to_npz(self, path: str | Path) -> None:
-        """model/gp.npz of kind sparse (belief/kinds.py says what it holds)."""
-        from ftplan.belief.kinds import save_sparse
-
-        save_sparse(self, path)
+        """model/gp.npz of kind sparse (belief/kinds.py says what it holds), atomically."""
+        s = self._stats
+        atomic_write_npz_uncompressed(
+            Path(path), format=np.int64(NPZ_FORMAT), kind=np.array("sparse"), x=self.x,
+            y=self.y, length_scales=self.kernel.length_scales,
+            signal_variance=np.float64(self.kernel.signal_variance),
+            noise_variance=np.float64(self.noise_variance), scale_lower=self.scaling.lower,
+            scale_upper=self.scaling.upper, mean_theta=np.asarray(self.mean.theta, float),
+            mean_chord_ft=np.float64(self.mean.mean_chord_ft),
+            jitter=np.asarray(self.jitter, float), inducing=self.inducing,
+            inducing_jitter=np.float64(self.jitter_used), anchors=self.anchors,
+            **{f"stat_{k}": np.asarray(s[k]) for k in STATS},
+        )  # fmt: skip
 
     def copy(self) -> SparseGPBelief:
         """A shallow copy (add_data replaces arrays, never writes into them)."""

@@ -65,6 +65,14 @@ def atomic_write_npz(path: Path, **arrays: Any) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def atomic_write_npz_uncompressed(path: Path, **arrays: Any) -> None:
+    """As atomic_write_npz, for a file rewritten often whose bulk does not compress (the sparse
+    belief's M x M statistics)."""
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
 def plain(obj: Any) -> Any:
     """numpy scalars/arrays and tuples to plain YAML/JSON types (a dataclass, e.g. a Maneuver,
     as the mapping of its fields)."""

@@ -24,18 +24,16 @@ import scipy.linalg as sla
 
 from ftplan.belief.cholesky import lower_solve
 from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
-from ftplan.core.errors import ConfigError, NumericalError
+from ftplan.core.errors import ConfigError
 from ftplan.core.threads import one_blas_thread
+from ftplan.planners.candidate_states import candidate_union, jittered_cholesky
+from ftplan.planners.sparse_wivr import sparse_wivr
 
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels
     from ftplan.belief.gp import GPBelief
     from ftplan.belief.kernel import Matern52ARD
     from ftplan.settings import Settings
-
-
-# States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
-_MERGE_RESOLUTION = 1e-10
 
 
 def evaluation_grid(settings: Settings, models: AeroModels) -> np.ndarray:
@@ -157,8 +155,6 @@ def _wivr(
     belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     if getattr(belief, "kind", "exact") == "sparse":  # the SGPR belief (issue 23)
-        from ftplan.planners.sparse_wivr import sparse_wivr
-
         return sparse_wivr(belief, trajectories, grid)
     kern = belief.kernel
     chol = belief.cholesky
@@ -198,42 +194,6 @@ def _wivr(
     return dvar, var_g
 
 
-def candidate_union(
-    belief: GPBelief, trajectories: list[np.ndarray]
-) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
-    """(zu, groups): the distinct scaled states U of all candidates, numbered in order of first
-    appearance, and per candidate its rows of U and their multiplicities (module doc)."""
-    # Union U of distinct states over all candidates (exact merge of repeats, see module doc).
-    scaled = [belief.scaled(np.atleast_2d(t)) for t in trajectories]
-    sizes = np.array([s.shape[0] for s in scaled])
-    if sizes.min() == 0:
-        raise NumericalError("a candidate trajectory has no states")
-    allz = np.vstack(scaled)
-    if not np.all(np.isfinite(allz)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(allz), axis=1))[0])
-        owner_bad = int(np.searchsorted(np.cumsum(sizes), bad, side="right"))
-        raise NumericalError(f"candidate {owner_bad} has non-finite states (check the aero fit)")
-    first, inverse = _distinct_rows(np.round(allz / _MERGE_RESOLUTION))
-    # number the distinct states in order of first appearance: each candidate's own states
-    # are then one run of columns of V (a slice, not a scattered gather, per candidate below)
-    by_appearance = np.argsort(first, kind="stable")
-    relabel = np.empty_like(by_appearance)
-    relabel[by_appearance] = np.arange(by_appearance.size)
-    first, inverse = first[by_appearance], relabel[inverse]
-    zu = allz[first]
-    u = zu.shape[0]
-
-    # Each candidate's distinct states and their multiplicities, in one 1-D unique.
-    owner = np.repeat(np.arange(sizes.size), sizes)
-    pairs, multiplicity = np.unique(owner * u + inverse, return_counts=True)
-    bounds = np.searchsorted(pairs, np.arange(sizes.size + 1) * u)
-    groups = [
-        (pairs[lo:hi] - a * u, multiplicity[lo:hi])
-        for a, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))
-    ]
-    return zu, groups
-
-
 def _candidate_reduction(
     kern: Matern52ARD,
     zu: np.ndarray,
@@ -252,7 +212,7 @@ def _candidate_reduction(
         va = _columns(v, idx)
         s = kern(zu[idx]) - va.T @ va
     s[np.diag_indices_from(s)] += noise / counts
-    lc = _cholesky(s, jitter)
+    lc = jittered_cholesky(s, jitter)
     t = lower_solve(lc, ct[idx])  # ct[idx] is a fresh copy: solved in its own memory
     return np.einsum("ij,ij->j", t, t)
 
@@ -267,36 +227,3 @@ def _columns(v: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return v[:, idx]
     runs = np.split(idx, cuts)
     return np.hstack([v[:, r[0] : r[-1] + 1] for r in runs])
-
-
-def _distinct_rows(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(first, inverse): index of each distinct row's first occurrence, and each row's group.
-
-    A lexsort on the columns then a run-length split: same result as np.unique(axis=0) but
-    several times faster for ~10^4 rows of 8 keys.
-    """
-    order = np.lexsort(keys.T[::-1])
-    srt = keys[order]
-    new = np.empty(order.size, dtype=bool)
-    new[0] = True
-    new[1:] = np.any(srt[1:] != srt[:-1], axis=1)
-    group = np.cumsum(new) - 1
-    inverse = np.empty(order.size, dtype=np.int64)
-    inverse[order] = group
-    first = np.full(int(group[-1]) + 1, order.size, dtype=np.int64)
-    np.minimum.at(first, group, order)
-    return first, inverse
-
-
-def _cholesky(s: np.ndarray, jitter: tuple[float, ...]) -> np.ndarray:
-    for j in jitter:
-        try:
-            return sla.cholesky(
-                s + j * np.eye(s.shape[0]) if j else s, lower=True, check_finite=False
-            )
-        except np.linalg.LinAlgError:
-            continue
-    raise NumericalError(
-        "hypothetical-conditioning covariance is not positive definite even with jitter: "
-        "add a larger value to gp.jitter"
-    )

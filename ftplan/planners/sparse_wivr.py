@@ -29,7 +29,7 @@ import numpy as np
 from scipy.linalg import blas
 
 from ftplan.belief.cholesky import lower_solve
-from ftplan.planners.acquisition import _cholesky, candidate_union
+from ftplan.planners.candidate_states import candidate_union, jittered_cholesky
 
 if TYPE_CHECKING:
     from ftplan.belief.sparse import SparseGPBelief
@@ -70,7 +70,7 @@ def sparse_wivr(
             wa = w_u[:, idx]
             s = kern(zu[idx]) - wa.T @ wa
         s[np.diag_indices_from(s)] += noise / counts
-        t = lower_solve(_cholesky(s, belief.jitter), ct[idx])
+        t = lower_solve(jittered_cholesky(s, belief.jitter), ct[idx])
         dvar[a] = np.einsum("ij,ij->j", t, t)
     np.clip(dvar, 0.0, var_g, out=dvar)
     return dvar, var_g

@@ -23,9 +23,11 @@ from pathlib import Path
 from ftplan import __version__
 from ftplan.core.errors import ConfigError, SortieError
 from ftplan.core.fileio import atomic_write_yaml, now_iso, read_mapping
-from ftplan.evaluation.spec import SPEC_FILE, Spec, SpecResult, load_spec
+from ftplan.cycle import next_card
+from ftplan.evaluation.spec import SPEC_FILE, Spec, SpecResult, evaluate_spec, load_spec
 from ftplan.program.matrix import fixed_card_for
 from ftplan.settings import Settings, build, load_settings, with_fuel_budget
+from ftplan.sortie.data import last_fuel_and_mach
 from ftplan.sortie.folder import POLICIES, Phase, Sortie
 
 PROGRAM_FILE = "program.yaml"
@@ -163,11 +165,12 @@ class Program:
 
     def spec_result(self) -> SpecResult | None:
         """The spec on the newest model of the program (None before any fit)."""
-        from ftplan.program.progress import spec_of_sortie
-
         for s in reversed(self.sorties()):
             if s.model.fitted:
-                return spec_of_sortie(self, s)
+                st = s.model.load()
+                return evaluate_spec(
+                    self.spec, st.belief, st.grid, st.weights, st.models, s.settings
+                )
         return None
 
     @property
@@ -177,8 +180,6 @@ class Program:
 
     def next_sortie(self, baseline: bool = False) -> Sortie:
         """Create sortie NN+1 starting from every sample flown so far."""
-        from ftplan.cycle import next_card
-
         paths = self.sortie_paths()
         cur = self.current()
         if cur is not None:
@@ -222,8 +223,6 @@ class Program:
 def fuel_burned_lb(sortie: Sortie) -> float:
     """Fuel burned in the sortie so far: the configured start fuel minus what is left after
     its newest recording (transitions and baseline included)."""
-    from ftplan.sortie.data import last_fuel_and_mach
-
     last = last_fuel_and_mach(sortie)
     start = sortie.settings.flight.initial_fuel_lb
     burned = 0.0 if last is None else start - last[0]

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from ftplan.core.fileio import read_mapping
 from ftplan.evaluation.spec import SpecResult, evaluate_spec
+from ftplan.evaluation.stability import sortie_derivatives
 from ftplan.program.folder import Program, fuel_burned_lb
 from ftplan.sortie.data import last_fuel_and_mach
 from ftplan.sortie.folder import Phase, Sortie
@@ -55,8 +56,6 @@ def _card_lines(sortie: Sortie) -> list[dict[str, Any]]:
 
 def sortie_progress(program: Program, sortie: Sortie, fuel_before_lb: float) -> dict[str, Any]:
     """One sortie's row: cards, fuel, the spec at its end (or now) and the burn-down points."""
-    from ftplan.evaluation.stability import sortie_derivatives
-
     burned = fuel_burned_lb(sortie)
     start = sortie.settings.flight.initial_fuel_lb
     points = []

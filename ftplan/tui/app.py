@@ -250,16 +250,6 @@ class CockpitApp(App[int]):
                 if sig is not None:  # not on Windows; only in the main thread
                     loop.add_signal_handler(sig, self._quit_confirmed, True)
 
-    def _quit_on_stop_signals(self) -> None:
-        """SIGTERM and SIGHUP (a closed terminal or tmux pane, systemd) save the recording and
-        quit, as a confirmed quit does; their default is to die with the recording unclosed."""
-        loop = asyncio.get_running_loop()
-        for name in ("SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
-                if sig is not None:  # not on Windows; only in the main thread
-                    loop.add_signal_handler(sig, self._quit_confirmed, True)
-
     def _quit_confirmed(self, yes: bool | None) -> None:
         if yes:
             self.main.stop_recording(show_debrief=False, reason="interrupted")

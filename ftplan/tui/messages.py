@@ -7,6 +7,7 @@ UI thread by an `on_<name>` method of the app or the screen it was posted to.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import TYPE_CHECKING
 
 from textual.message import Message
@@ -14,7 +15,24 @@ from textual.message import Message
 if TYPE_CHECKING:
     from ftplan.sortie.folder import Card
     from ftplan.telemetry.link import LinkState
-    from ftplan.tui.screens.planning import StepView
+
+# --------------------------------------------------------------------------- the plan's steps
+
+
+class StepState(StrEnum):
+    PENDING = "pending"
+    RUNNING = "running"
+    DONE = "done"
+    FAILED = "failed"
+    SKIPPED = "skipped"
+
+
+@dataclass(frozen=True)
+class StepView:
+    name: str
+    state: StepState = StepState.PENDING
+    detail: str = ""
+
 
 # --------------------------------------------------------------------------- the link
 

@@ -22,6 +22,7 @@ from textual.widgets import Footer, Static
 from ftplan.core.errors import FtplanError
 from ftplan.presentation import card_why
 from ftplan.sortie.folder import Card
+from ftplan.tui.cockpit import Cockpit
 from ftplan.tui.messages import (
     LinkSampled,
     StandInFailed,
@@ -42,7 +43,6 @@ from ftplan.tui.widgets.recording_line import (
 
 if TYPE_CHECKING:
     from ftplan.cycle.recording import RecordingSummary
-    from ftplan.tui.app import CockpitApp
 
 TICK_S = 0.1  # the one timer: how often the listener thread's side is sampled
 
@@ -68,8 +68,8 @@ class MainScreen(Screen[None]):
         self._sim_expect: tuple[int, float] | None = None  # (datagrams sent, deadline)
 
     @property
-    def cockpit(self) -> CockpitApp:
-        return cast("CockpitApp", self.app)
+    def cockpit(self) -> Cockpit:
+        return cast("Cockpit", self.app)
 
     def compose(self) -> ComposeResult:
         yield Static("", id="title", classes="screen-title")

@@ -13,8 +13,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
-from enum import StrEnum
+from dataclasses import replace
 
 from rich.text import Text
 from textual.app import ComposeResult
@@ -28,16 +27,14 @@ from textual.widgets import Footer, ProgressBar, Static
 from ftplan.core.errors import FtplanError
 from ftplan.presentation import fit_line, update_line
 from ftplan.sortie.folder import Card, Phase, Sortie
-from ftplan.tui.messages import PlanFailed, PlanFinished, PlanProgress, StepChanged
-
-
-class StepState(StrEnum):
-    PENDING = "pending"
-    RUNNING = "running"
-    DONE = "done"
-    FAILED = "failed"
-    SKIPPED = "skipped"
-
+from ftplan.tui.messages import (
+    PlanFailed,
+    PlanFinished,
+    PlanProgress,
+    StepChanged,
+    StepState,
+    StepView,
+)
 
 _MARK = {
     StepState.PENDING: "[ ]",
@@ -46,13 +43,6 @@ _MARK = {
     StepState.FAILED: "[!]",
     StepState.SKIPPED: "[-]",
 }
-
-
-@dataclass(frozen=True)
-class StepView:
-    name: str
-    state: StepState = StepState.PENDING
-    detail: str = ""
 
 
 STEP_NAMES = ("update", "fit-baseline", "plan", "next card")
