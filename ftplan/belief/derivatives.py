@@ -117,6 +117,8 @@ def posterior_gradient(
     chol = belief.cholesky
     # Ky^-1 (y - m(X)) from public parts only (R&W Alg. 2.1 step 3)
     alpha = sla.cho_solve((chol, True), belief.y - belief.mean(belief.x), check_finite=False)
+    if belief.scaling.mach_warp is not None and 0 in idx:  # dz/dM is not 1 / span there
+        raise ValueError("Mach derivatives of a belief with gp.mach_warp are not implemented")
     span = belief.scaling.span[idx]
     prior = (5.0 / 3.0) * belief.kernel.signal_variance / belief.kernel.length_scales[idx] ** 2
     trend = belief.kernel if isinstance(belief.kernel, TrendKernel) else None

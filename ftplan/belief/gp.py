@@ -31,6 +31,7 @@ from ftplan.belief.noise import (
 from ftplan.belief.scaling import InputScaling
 from ftplan.belief.trend import TrendKernel, TrimTable, trend_from_settings
 from ftplan.belief.trendstore import extra_arrays, kernel_from_arrays
+from ftplan.belief.warp import MachWarp
 from ftplan.core.durability import sync_file
 from ftplan.core.errors import FtplanError, NumericalError
 
@@ -291,6 +292,7 @@ class GPBelief:
                     mean_chord_ft=np.float64(self.mean.mean_chord_ft),
                     jitter=np.asarray(self.jitter, float),
                     **extra_arrays(self.kernel, self.noise_model),
+                    **_warp_arrays(self.scaling),
                 )
                 f.flush()
                 sync_file(f.fileno())
@@ -326,7 +328,9 @@ class GPBelief:
         if int(data["format"]) != NPZ_FORMAT:
             raise BeliefFileError(f"{path}: GP belief format {int(data['format'])} not supported")
         try:
-            scaling = InputScaling(data["scale_lower"], data["scale_upper"])
+            warp = data.get("mach_warp_floor")  # absent: no warp (files before issue 22)
+            warp = None if warp is None else MachWarp(float(warp))
+            scaling = InputScaling(data["scale_lower"], data["scale_upper"], warp)
             base = Matern52ARD(data["length_scales"], float(data["signal_variance"]))
             kernel, noise = kernel_from_arrays(data, base, scaling, float(data["mean_chord_ft"]))
             return cls(
@@ -356,8 +360,18 @@ def mean_from_settings(settings: Settings, x: np.ndarray, y: np.ndarray) -> More
 
 
 def scaling_from_settings(settings: Settings, x: np.ndarray) -> InputScaling:
-    """gp.scaling: min-max of the fitting data (paper) or the aircraft's envelope."""
+    """gp.scaling: min-max of the fitting data (paper) or the aircraft's envelope; gp.mach_warp
+    on top (belief/warp.py)."""
     env = settings.aircraft.envelope
     if settings.gp.scaling == "envelope" and env is not None:
-        return InputScaling.from_envelope(env)
-    return InputScaling.from_data(x)
+        scaling = InputScaling.from_envelope(env)
+    else:
+        scaling = InputScaling.from_data(x)
+    if settings.gp.mach_warp == "none":
+        return scaling
+    return InputScaling(scaling.lower, scaling.upper, MachWarp(settings.gp.mach_warp_floor))
+
+
+def _warp_arrays(scaling: InputScaling) -> dict[str, np.ndarray]:
+    w = scaling.mach_warp
+    return {} if w is None else {"mach_warp_floor": np.float64(w.floor)}

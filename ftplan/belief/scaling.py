@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ftplan.belief.warp import MachWarp
 from ftplan.core.atmosphere import density_slugft3
 
 if TYPE_CHECKING:
@@ -26,6 +27,8 @@ if TYPE_CHECKING:
 class InputScaling:
     lower: np.ndarray  # (d,)
     upper: np.ndarray  # (d,)
+    # gp.mach_warp: input 0 (Mach) mapped through MachWarp before the affine map to [0, 1]
+    mach_warp: MachWarp | None = None
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.lower, float).ravel()
@@ -54,8 +57,22 @@ class InputScaling:
         tiny = 1e-12 * np.maximum(np.abs(self.upper), np.abs(self.lower))
         return np.where(s > np.maximum(tiny, 1e-300), s, 1.0)
 
+    def _warp_bounds(self, w: MachWarp) -> tuple[float, float]:
+        lo, hi = w.forward(self.lower[0]), w.forward(self.upper[0])
+        return float(lo), (float(hi - lo) if hi > lo else 1.0)
+
     def transform(self, x: np.ndarray) -> np.ndarray:
-        return (np.atleast_2d(np.asarray(x, float)) - self.lower) / self.span
+        x = np.atleast_2d(np.asarray(x, float))
+        z = (x - self.lower) / self.span
+        if self.mach_warp is not None:
+            lo, span = self._warp_bounds(self.mach_warp)
+            z[:, 0] = (self.mach_warp.forward(x[:, 0]) - lo) / span
+        return z
 
     def inverse(self, z: np.ndarray) -> np.ndarray:
-        return np.atleast_2d(np.asarray(z, float)) * self.span + self.lower
+        z = np.atleast_2d(np.asarray(z, float))
+        x = z * self.span + self.lower
+        if self.mach_warp is not None:
+            lo, span = self._warp_bounds(self.mach_warp)
+            x[:, 0] = self.mach_warp.inverse(z[:, 0] * span + lo)
+        return x

@@ -20,6 +20,7 @@ from ftplan.settings.aircraft import Envelope, PitchAuthority
 from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints
 from ftplan.settings.types import (
+    GP_MACH_WARPS,
     GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
@@ -242,6 +243,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("length_scale_prior", LENGTH_SCALE_PRIORS),
         ("trend", GP_TRENDS),
         ("noise_model", GP_NOISE_MODELS),
+        ("mach_warp", GP_MACH_WARPS),
     ):
         if getattr(s.gp, key) not in allowed:
             raise ConfigError(f"{file}: gp.{key}: one of {', '.join(allowed)}")

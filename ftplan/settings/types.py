@@ -88,6 +88,7 @@ GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
+GP_MACH_WARPS = ("none", "prandtl_glauert")  # belief/warp.py
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,10 @@ class GPSettings:
     noise_qbar_ref_psf: float = field(default=300.0, metadata=value_range(0.0, None, open_lo=True))
     # hold a fitted sigma_n^2 at or above the trend's own (weighted) residual variance
     noise_floor_from_trend: bool = False
+    # ftplan (issue 22): the kernel sees Mach through log(1 / Prandtl-Glauert factor), floored
+    # smoothly at mach_warp_floor (belief/warp.py); none: Mach as it is (the paper)
+    mach_warp: str = "none"
+    mach_warp_floor: float = field(default=0.3, metadata=value_range(0.0, 1.0, open_lo=True))
 
 
 @dataclass(frozen=True)
