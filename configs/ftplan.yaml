@@ -69,7 +69,7 @@ gp:                                # Sec. IV-C
   train_stride: 1                  # the GP trained on every k-th 5 Hz sample (1 = all)
   scaling: envelope                # aircraft envelope ranges (paper: data, the baseline's min-max)
   fit_noise: true                  # paper: false, sigma_n^2 held at noise_variance
-  noise_variance_floor: 1.0e-6     # lower bound on a fitted sigma_n^2
+  noise_variance_floor: 4.0e-6     # lower bound on a fitted sigma_n^2 (issue 22; was 1e-6)
   length_scale_prior: dim_scaled_lognormal  # Hvarfner et al. 2024 (paper: none)
   length_scale_prior_overrides:    # input -> [median length scale (scaled units), sd of its log]
     mach: [0.15, 0.25]
@@ -80,6 +80,8 @@ gp:                                # Sec. IV-C
   refit: every_update              # paper: baseline (hyperparameters frozen at fit-baseline)
   refit_max_iterations: 3          # L-BFGS-B iterations of one warm-started refit
   refit_growth: 0.25               # refit once n grew by this fraction since the last refit
+  mach_warp: prandtl_glauert       # Mach seen as log(1/beta), beta floored (paper: none; issue 22)
+  mach_warp_floor: 0.4
 
 lift_model:                        # Appendix A
   mach_transition: 1.0             # M_t
@@ -100,7 +102,7 @@ lookahead:                         # exact depth-d lookahead (policy "lookahead"
   beam: 8                          # from level 3: best partial sequences kept per root action
 
 reward:                            # Sec. III, IV-D
-  lambda_fuel: 1.0                 # paper: 0.02
+  lambda_fuel: 1.25                # paper: 0.02 (issue 22: 1.0 before the Mach warp)
   lambda_trans: 0.005
   mach_max: 1.8
   mach_min: 0.4

@@ -54,7 +54,9 @@ def test_scaling_maps_the_warped_mach_to_unit_range_and_back() -> None:
 
 def test_warped_belief_round_trips_its_file(tmp_path) -> None:
     base = load_settings(profile="ftplan")
-    gp = dataclasses.replace(base.gp, mach_warp="prandtl_glauert", max_fit_points=0, restarts=0)
+    gp = dataclasses.replace(
+        base.gp, mach_warp="prandtl_glauert", mach_warp_floor=0.3, max_fit_points=0, restarts=0
+    )
     settings = dataclasses.replace(base, gp=gp)
     rng = np.random.default_rng(3)
     n = 40

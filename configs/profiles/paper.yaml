@@ -21,6 +21,8 @@ gp:                                # Sec. IV-C
   refit: baseline                  # hyperparameters frozen at fit-baseline
   refit_max_iterations: 200
   refit_growth: 0.0
+  noise_variance_floor: 1.0e-6     # unused with fit_noise: false; kept at its old value
+  mach_warp: none                  # Mach as it is
 mcts:                              # Sec. III, IV-D
   depth: 2
   simulations: 0                   # m = 5 |A| = 680
