@@ -182,8 +182,20 @@ def _u_from_sparse_file(path, grid_file) -> float:
     span = d["scale_upper"] - d["scale_lower"]
     span = np.where(span > 0, span, 1.0)
 
+    def warp(m, b):  # gp.mach_warp: Mach as -ln sqrt(1 - M^2 + b^2), linear past M = 1
+        sub = -0.5 * np.log(np.maximum(1.0 - np.minimum(m, 1.0) ** 2, 0.0) + b * b)
+        return np.where(m <= 1.0, sub, -np.log(b) + (m - 1.0) / (b * b))
+
+    def scaled(x):
+        z = (x - d["scale_lower"]) / span
+        if "mach_warp_floor" in d.files:
+            b = float(d["mach_warp_floor"])
+            lo, hi = warp(d["scale_lower"][0], b), warp(d["scale_upper"][0], b)
+            z[:, 0] = (warp(x[:, 0], b) - lo) / (hi - lo)
+        return z
+
     def k(a, b):
-        diff = ((a - d["scale_lower"]) / span)[:, None, :] - ((b - d["scale_lower"]) / span)[None]
+        diff = scaled(a)[:, None, :] - scaled(b)[None]
         r = np.sqrt(((diff / d["length_scales"]) ** 2).sum(-1))
         return d["signal_variance"] * (1 + np.sqrt(5) * r + 5 / 3 * r * r) * np.exp(-np.sqrt(5) * r)
 
@@ -231,3 +243,24 @@ def test_a_sortie_crosses_the_switch_and_streams(tmp_path, ftplan_settings):
         assert d.calibration is not None and 0 <= d.calibration.coverage_2sigma <= 1
     assert kinds == ["SparseGPBelief"] * 3
     assert belief.n == d.n_train and belief.m == 420
+
+
+def test_the_mach_warp_survives_the_sparse_file(setup, tmp_path):
+    """gp.mach_warp (issue 22) is part of the scaling: a sparse belief read back keeps it and
+    predicts the same, bit for bit (without it Mach would be scaled linearly on reload)."""
+    from ftplan.belief.scaling import InputScaling
+    from ftplan.belief.warp import MachWarp
+
+    s, cands, grid = setup
+    ex = synthetic_belief(400, s, cands, seed=5)
+    warped = InputScaling(ex.scaling.lower, ex.scaling.upper, MachWarp(0.4))
+    sp = SparseGPBelief(
+        ex.x, ex.y, kernel=ex.kernel, mean=ex.mean, noise_variance=ex.noise_variance,
+        scaling=warped, inducing=ex.x[::4],
+    )  # fmt: skip
+    sp.to_npz(tmp_path / "gp.npz")
+    back = belief_from_npz(tmp_path / "gp.npz")
+    assert back.scaling.mach_warp is not None and back.scaling.mach_warp.floor == 0.4
+    m1, v1 = sp.predict(grid)
+    m2, v2 = back.predict(grid)
+    assert np.array_equal(m1, m2) and np.array_equal(v1, v2)

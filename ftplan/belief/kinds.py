@@ -32,6 +32,7 @@ from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
 from ftplan.belief.sparse import STATS, SparseGPBelief
+from ftplan.belief.warp import MachWarp
 from ftplan.core.errors import NumericalError
 
 if TYPE_CHECKING:
@@ -101,7 +102,7 @@ def belief_from_npz(path: str | Path) -> Belief:
                 tuple(float(v) for v in data["mean_theta"]), float(data["mean_chord_ft"])
             ),
             noise_variance=float(data["noise_variance"]),
-            scaling=InputScaling(data["scale_lower"], data["scale_upper"]),
+            scaling=InputScaling(data["scale_lower"], data["scale_upper"], _warp_of(data)),
             inducing=data["inducing"],
             anchors=data["anchors"],
             jitter=tuple(float(v) for v in data["jitter"]),
@@ -110,3 +111,9 @@ def belief_from_npz(path: str | Path) -> Belief:
         )
     except (ValueError, TypeError, IndexError, KeyError, NumericalError) as e:
         raise BeliefFileError(f"{path}: corrupt sparse GP belief ({e})") from None
+
+
+def _warp_of(data: dict[str, np.ndarray]) -> MachWarp | None:
+    """gp.mach_warp as the file keeps it (absent: no warp), as belief/gp.py reads it."""
+    floor = data.get("mach_warp_floor")
+    return None if floor is None else MachWarp(float(floor))

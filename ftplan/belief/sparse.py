@@ -33,7 +33,7 @@ from scipy.linalg import lapack
 
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
-from ftplan.belief.gp import NPZ_FORMAT
+from ftplan.belief.gp import NPZ_FORMAT, warp_arrays
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
@@ -360,6 +360,7 @@ class SparseGPBelief:
             jitter=np.asarray(self.jitter, float), inducing=self.inducing,
             inducing_jitter=np.float64(self.jitter_used), anchors=self.anchors,
             **{f"stat_{k}": np.asarray(s[k]) for k in STATS},
+            **warp_arrays(self.scaling),
         )  # fmt: skip
 
     def copy(self) -> SparseGPBelief:

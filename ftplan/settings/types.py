@@ -89,6 +89,7 @@ GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
+GP_MACH_WARPS = ("none", "prandtl_glauert")  # belief/warp.py
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,10 @@ class GPSettings:
     kind: str = "exact"
     sparse_above: int = field(default=0, metadata=value_range(0, None))
     inducing_points: int = field(default=1000, metadata=value_range(16, 4000))
+    # ftplan (issue 22): the kernel sees Mach through log(1 / Prandtl-Glauert factor), floored
+    # smoothly at mach_warp_floor (belief/warp.py); none: Mach as it is (the paper)
+    mach_warp: str = "none"
+    mach_warp_floor: float = field(default=0.3, metadata=value_range(0.0, 1.0, open_lo=True))
 
 
 @dataclass(frozen=True)
