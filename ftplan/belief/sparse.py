@@ -359,8 +359,7 @@ class SparseGPBelief:
             mean_chord_ft=np.float64(self.mean.mean_chord_ft),
             jitter=np.asarray(self.jitter, float), inducing=self.inducing,
             inducing_jitter=np.float64(self.jitter_used), anchors=self.anchors,
-            **{f"stat_{k}": np.asarray(s[k]) for k in STATS},
-            **warp_arrays(self.scaling),
+            **{f"stat_{k}": np.asarray(s[k]) for k in STATS}, **warp_arrays(self.scaling),
         )  # fmt: skip
 
     def copy(self) -> SparseGPBelief:
