@@ -26,13 +26,12 @@ from ftplan.belief.cholesky import lower_solve
 from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.core.errors import ConfigError
 from ftplan.core.threads import one_blas_thread
-from ftplan.planners.candidate_states import candidate_union, jittered_cholesky
+from ftplan.planners.candidate_states import candidate_union, reductions
 from ftplan.planners.sparse_wivr import sparse_wivr
 
 if TYPE_CHECKING:
     from ftplan.aero import AeroModels
     from ftplan.belief.gp import GPBelief
-    from ftplan.belief.kernel import Matern52ARD
     from ftplan.settings import Settings
 
 
@@ -167,63 +166,8 @@ def _wivr(
         return np.zeros((0, n_eval)), np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0)
 
     zu, groups = candidate_union(belief, trajectories)
-    u = zu.shape[0]
 
     # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
     # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
     wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
-    w, v = wv[:, :n_eval], wv[:, n_eval:]
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
-    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
-    # are states, so a candidate's block is a contiguous row gather.
-    ct = kern(zu, zg)
-    ct -= v.T @ w
-    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
-    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
-    # else per candidate.
-    s_all = None
-    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
-        s_all = kern(zu)
-        s_all -= v.T @ v
-
-    noise = belief.noise_variance
-    dvar = np.empty((len(trajectories), n_eval))
-    for a, (idx, counts) in enumerate(groups):
-        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, belief.jitter)
-    np.clip(dvar, 0.0, var_g, out=dvar)
-    return dvar, var_g
-
-
-def _candidate_reduction(
-    kern: Matern52ARD,
-    zu: np.ndarray,
-    v: np.ndarray,
-    ct: np.ndarray,
-    s_all: np.ndarray | None,
-    idx: np.ndarray,
-    counts: np.ndarray,
-    noise: float,
-    jitter: tuple[float, ...],
-) -> np.ndarray:
-    """diag(s_a^T (S_a + sigma_n^2 / counts)^-1 s_a) for one candidate's distinct states idx."""
-    if s_all is not None:
-        s = s_all[np.ix_(idx, idx)]
-    else:
-        va = _columns(v, idx)
-        s = kern(zu[idx]) - va.T @ va
-    s[np.diag_indices_from(s)] += noise / counts
-    lc = jittered_cholesky(s, jitter)
-    t = lower_solve(lc, ct[idx])  # ct[idx] is a fresh copy: solved in its own memory
-    return np.einsum("ij,ij->j", t, t)
-
-
-def _columns(v: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """v[:, idx] for sorted idx: the runs of consecutive indices as slices (a candidate's own
-    states are one run, the states it shares with earlier candidates a few more)."""
-    cuts = np.flatnonzero(np.diff(idx) != 1) + 1
-    if cuts.size == 0:
-        return v[:, idx[0] : idx[-1] + 1]
-    if cuts.size > 8:
-        return v[:, idx]
-    runs = np.split(idx, cuts)
-    return np.hstack([v[:, r[0] : r[-1] + 1] for r in runs])
+    return reductions(kern, zg, zu, groups, wv, belief.noise_variance, belief.jitter)

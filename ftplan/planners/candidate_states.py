@@ -1,7 +1,9 @@
 """The candidates' states as the wIVR sees them (exact and sparse alike): the union U of their
 distinct scaled states, each candidate's rows of U with multiplicities (k noisy copies of one
 state condition the GP like one observation with noise sigma_n^2 / k), and the jittered Cholesky
-of a candidate's hypothetical-conditioning covariance."""
+of a candidate's hypothetical-conditioning covariance; and, given the posterior covariance among
+grid and states as K - V^T V (V from the exact or the sparse belief), every candidate's variance
+reductions (R&W eq. 2.24 with the current posterior as the prior)."""
 
 from __future__ import annotations
 
@@ -10,10 +12,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
+from ftplan.belief.cholesky import lower_solve
 from ftplan.core.errors import NumericalError
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
+    from ftplan.belief.kernel import Matern52ARD
 
 # States closer than this in scaled [0, 1] units are treated as the same point (round-off only).
 _MERGE_RESOLUTION = 1e-10
@@ -87,3 +91,71 @@ def jittered_cholesky(s: np.ndarray, jitter: tuple[float, ...]) -> np.ndarray:
         "hypothetical-conditioning covariance is not positive definite even with jitter: "
         "add a larger value to gp.jitter"
     )
+
+
+def reductions(
+    kern: Matern52ARD,
+    zg: np.ndarray,
+    zu: np.ndarray,
+    groups: list[tuple[np.ndarray, np.ndarray]],
+    wv: np.ndarray,
+    noise: float,
+    jitter: tuple[float, ...],
+) -> tuple[np.ndarray, np.ndarray]:
+    """(dvar (A, N_eval), variance at the grid) when the posterior covariance of [G U] is
+    K - wv^T wv: the exact GP's wv = L^-1 K(X, [G U]), the sparse one's w = L_R^T phi."""
+    n_eval, u = zg.shape[0], zu.shape[0]
+    w, v = wv[:, :n_eval], wv[:, n_eval:]
+    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
+    # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
+    # are states, so a candidate's block is a contiguous row gather.
+    ct = kern(zu, zg)
+    ct -= v.T @ w
+    # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
+    # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
+    # else per candidate.
+    s_all = None
+    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
+        s_all = kern(zu)
+        s_all -= v.T @ v
+
+    dvar = np.empty((len(groups), n_eval))
+    for a, (idx, counts) in enumerate(groups):
+        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, jitter)
+    np.clip(dvar, 0.0, var_g, out=dvar)
+    return dvar, var_g
+
+
+def _candidate_reduction(
+    kern: Matern52ARD,
+    zu: np.ndarray,
+    v: np.ndarray,
+    ct: np.ndarray,
+    s_all: np.ndarray | None,
+    idx: np.ndarray,
+    counts: np.ndarray,
+    noise: float,
+    jitter: tuple[float, ...],
+) -> np.ndarray:
+    """diag(s_a^T (S_a + sigma_n^2 / counts)^-1 s_a) for one candidate's distinct states idx."""
+    if s_all is not None:
+        s = s_all[np.ix_(idx, idx)]
+    else:
+        va = _columns(v, idx)
+        s = kern(zu[idx]) - va.T @ va
+    s[np.diag_indices_from(s)] += noise / counts
+    lc = jittered_cholesky(s, jitter)
+    t = lower_solve(lc, ct[idx])  # ct[idx] is a fresh copy: solved in its own memory
+    return np.einsum("ij,ij->j", t, t)
+
+
+def _columns(v: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """v[:, idx] for sorted idx: the runs of consecutive indices as slices (a candidate's own
+    states are one run, the states it shares with earlier candidates a few more)."""
+    cuts = np.flatnonzero(np.diff(idx) != 1) + 1
+    if cuts.size == 0:
+        return v[:, idx[0] : idx[-1] + 1]
+    if cuts.size > 8:
+        return v[:, idx]
+    runs = np.split(idx, cuts)
+    return np.hstack([v[:, r[0] : r[-1] + 1] for r in runs])

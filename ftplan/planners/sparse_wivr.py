@@ -28,8 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.linalg import blas
 
-from ftplan.belief.cholesky import lower_solve
-from ftplan.planners.candidate_states import candidate_union, jittered_cholesky
+from ftplan.planners.candidate_states import candidate_union, reductions
 
 if TYPE_CHECKING:
     from ftplan.belief.sparse import SparseGPBelief
@@ -44,7 +43,6 @@ def sparse_wivr(
     if not trajectories:
         return np.zeros((0, n_eval)), belief.latent_variance(grid)
     zu, groups = candidate_union(belief, trajectories)
-    u = zu.shape[0]
     kern = belief.kernel
     # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1
     # (SparseGPBelief.reduction_factor): one triangular solve and one triangular multiply over
@@ -53,24 +51,4 @@ def sparse_wivr(
     # L^T phi in phi's memory: from the right on phi^T (its bytes in Fortran order), as
     # lower_solve does; from the left LAPACK would copy phi first
     w = blas.dtrmm(1.0, belief.reduction_factor(), w.T, side=1, lower=1, overwrite_b=1).T
-    w_g, w_u = w[:, :n_eval], w[:, n_eval:]
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w_g, w_g), 0.0)
-    ct = kern(zu, zg)  # Sigma(U, G), rows are states
-    ct -= w_u.T @ w_g
-    s_all = None
-    if u * u <= 4 * sum(idx.size**2 for idx, _ in groups):
-        s_all = kern(zu)
-        s_all -= w_u.T @ w_u
-    noise = belief.noise_variance
-    dvar = np.empty((len(trajectories), n_eval))
-    for a, (idx, counts) in enumerate(groups):
-        if s_all is not None:
-            s = s_all[np.ix_(idx, idx)]
-        else:
-            wa = w_u[:, idx]
-            s = kern(zu[idx]) - wa.T @ wa
-        s[np.diag_indices_from(s)] += noise / counts
-        t = lower_solve(jittered_cholesky(s, belief.jitter), ct[idx])
-        dvar[a] = np.einsum("ij,ij->j", t, t)
-    np.clip(dvar, 0.0, var_g, out=dvar)
-    return dvar, var_g
+    return reductions(kern, zg, zu, groups, w, belief.noise_variance, belief.jitter)
