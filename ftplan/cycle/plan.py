@@ -113,6 +113,7 @@ class PlanInputs:
     cands: list[Candidate]
     costs: TransitionCosts | None
     trans: np.ndarray  # transition fuel to each candidate, lb
+    flown: list[str]  # the planned cards flown so far this sortie, by maneuver id
 
 
 @dataclass(frozen=True)
@@ -170,8 +171,10 @@ def gather(sortie: Sortie) -> PlanInputs:
         )
     else:
         trans = costs.root
-    k = sum(1 for s in slots if s.kind == "planned") + 1
-    return PlanInputs(state, len(slots) + 1, k, mach, fuel, weight, cands, costs, trans)
+    flown = [sortie.read_card(s).maneuver.id for s in slots if s.kind == "planned"]
+    return PlanInputs(
+        state, len(slots) + 1, len(flown) + 1, mach, fuel, weight, cands, costs, trans, flown
+    )
 
 
 def prune(sortie: Sortie, inputs: PlanInputs) -> dict[int, str] | None:
@@ -215,9 +218,8 @@ def choose(
     )
     wall = time.perf_counter() - t0
     m = result.maneuver
-    flown = [sortie.read_card(s).maneuver.id for s in sortie.slots() if s.kind == "planned"]
     why = dataclasses.replace(
-        result.rationale, repeat=repeat_note(result.rationale, flown, state.U0)
+        result.rationale, repeat=repeat_note(result.rationale, inputs.flown, state.U0)
     )
     if result.index is not None:
         c = inputs.cands[result.index]
