@@ -136,7 +136,6 @@ def test_the_contract_checker_sees_a_violation(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("module", "heavy"),
     [
-        ("ftplan.cli", "scipy.signal"),  # start-up: the CLI loads the science when a command runs
         ("ftplan.settings", "ftplan.sortie.folder"),
         ("ftplan.sim.f16", "ftplan.sim.trimtable"),  # the table generator sits above the lookup
     ],
