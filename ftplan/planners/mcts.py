@@ -132,8 +132,8 @@ class MCTSPlanner(Planner):
             allowed = allowed[: max(1, k)]
         n = node.n_a[allowed]
         untried = allowed[n == 0]
-        if untried.size:
-            return int(rng.choice(untried))
+        if untried.size:  # rng.choice(untried)'s draw, without its ~15 us of overhead per call
+            return int(untried[rng.integers(0, untried.size)])
         ucb = node.q_a[allowed] + m.exploration * np.sqrt(np.log(node.visits) / n)
         return int(allowed[np.argmax(ucb)])
 
