@@ -46,7 +46,7 @@ MAY_IMPORT: dict[str, set[str]] = {
     },
     "tui": {
         "core", "maneuvers.card", "settings", "maneuvers", "telemetry", "sim", "sortie",
-        "presentation", "cycle", "sources",
+        "presentation", "cycle", "sources", "program",
     },
     "cli": {
         "core", "settings", "telemetry", "sim", "sortie", "evaluation", "presentation",

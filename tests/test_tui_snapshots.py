@@ -165,3 +165,14 @@ def _fit_summary(record: dict) -> FitSummary:
     kw = {k: v for k, v in record.items() if k in names}
     kw.setdefault("true_rmse_all", None)
     return FitSummary(**kw)
+
+
+def test_program_sortie_shows_where_the_program_stands_100x24(snap_compare, tmp_path):
+    from ftplan.program.folder import Program
+
+    prog = Program.create(tmp_path / "prog", policy="greedy", cards=2, max_sorties=4)
+    sortie = prog.next_sortie()
+    sortie.log("spec_check", index=4, n_train=140, cm_2sigma=0.041, met=False,
+               derivatives_met=False, open=["M1.0 cm_alpha", "M1.0 cm_qhat"])  # fmt: skip
+    app = CockpitApp(sortie.path, live=False, clock=FrozenClock())
+    assert snap_compare(app, terminal_size=(100, 24))

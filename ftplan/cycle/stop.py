@@ -5,7 +5,14 @@ from __future__ import annotations
 
 from ftplan.core.errors import ConfigError, SortieError
 from ftplan.core.fileio import atomic_write_yaml, now_iso
-from ftplan.evaluation.spec import SPEC_FILE, Spec, SpecResult, evaluate_spec, load_spec
+from ftplan.evaluation.spec import (
+    SPEC_FILE,
+    Spec,
+    SpecResult,
+    evaluate_spec,
+    load_spec,
+    open_points,
+)
 from ftplan.sortie.folder import Sortie
 from ftplan.sortie.store import ModelState
 
@@ -21,19 +28,20 @@ def sortie_spec(sortie: Sortie) -> Spec | None:
         raise SortieError(str(e)) from None
 
 
-def spec_now(sortie: Sortie, state: ModelState) -> SpecResult | None:
+def spec_now(sortie: Sortie, state: ModelState) -> tuple[Spec, SpecResult] | None:
     spec = sortie_spec(sortie)
     if spec is None:
         return None
-    return evaluate_spec(spec, state.belief, state.grid, state.weights, state.models,
-                         sortie.settings)  # fmt: skip
+    return spec, evaluate_spec(spec, state.belief, state.grid, state.weights, state.models,
+                               sortie.settings)  # fmt: skip
 
 
 def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
     """Mark the sortie done (end.yaml) when the belief meets the spec; True if it did."""
-    result = spec_now(sortie, state)
-    if result is None:
+    checked = spec_now(sortie, state)
+    if checked is None:
         return False
+    spec, result = checked
     # the program's burn-down reads these: the spec metric the planner saw before each card
     sortie.log(
         "spec_check",
@@ -42,6 +50,7 @@ def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
         cm_2sigma=result.cm_2sigma,
         derivatives_met=result.derivatives_met,
         met=result.met,
+        open=open_points(spec, result),  # the cockpit's program line (program/standing.py)
     )
     if not result.met:
         return False

@@ -154,3 +154,15 @@ def evaluate_spec(
         derivatives_met=deriv_ok,
         machs=tuple(machs),
     )
+
+
+def open_points(spec: Spec, result: SpecResult) -> list[str]:
+    """What keeps the spec open, per Mach: e.g. ["M0.9 Cm 2σ", "M1.0 cm_alpha"]."""
+    out = []
+    bands = {k: getattr(spec.derivatives, k) for k in DERIVATIVES}
+    for m in result.machs:
+        if m.cm_2sigma is not None and m.cm_2sigma > spec.cm_2sigma.level:
+            out.append(f"M{m.mach:.1f} Cm 2σ")
+        out += [f"M{m.mach:.1f} {k}" for k, b in bands.items()
+                if b is not None and m.derivatives_2sigma[k] > b]  # fmt: skip
+    return out

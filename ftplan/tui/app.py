@@ -135,11 +135,22 @@ class CockpitApp(App[int]):
 
     # ------------------------------------------------------------------ card
 
+    def show_program(self) -> None:
+        """The program line under the title: where the program stands (its sorties only)."""
+        assert self.sortie is not None
+        from ftplan.program.standing import program_standing  # the science, as cycle below
+
+        standing = program_standing(self.sortie)
+        line = self.main.query_one("#program", Static)
+        line.set_class(standing is not None, "in-program")
+        line.update("" if standing is None else standing.line())
+
     def load_card(self) -> None:
         """Show the sortie's next card; finish a half-done update/plan cycle first."""
         assert self.sortie is not None
         from ftplan import cycle
 
+        self.show_program()  # after every update and plan: the fuel and the spec moved
         phase = self.sortie.phase
         if phase in (Phase.FIT_BASELINE, Phase.PLAN):
             self.main.show_card(None, f"{phase.value} is due")

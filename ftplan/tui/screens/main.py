@@ -73,6 +73,7 @@ class MainScreen(Screen[None]):
 
     def compose(self) -> ComposeResult:
         yield Static("", id="title", classes="screen-title")
+        yield Static("", id="program")  # shown only for a program's sortie (program/standing.py)
         yield LinkStrip(id="link")
         with Horizontal(id="body"):
             yield CardPanel(id="card")
