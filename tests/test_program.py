@@ -159,3 +159,48 @@ def test_two_sorties_carry_the_belief(tmp_path: Path) -> None:
     assert st["sorties"][1]["cum_fuel_lb"] > st["sorties"][0]["cum_fuel_lb"] > 0
     assert st["burn_down"] and not st["spec_met"]
     assert sum(t["flown"] for t in st["test_points"]) == 3 + 1 + 1
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_a_program_killed_mid_card_resumes_where_it_stopped(tmp_path: Path) -> None:
+    """`ftplan program fly` killed (SIGKILL, no clean-up) while the stand-in flies a card: run
+    again, it flies that card again and finishes the sortie; what was recorded before the kill
+    is kept byte for byte."""
+    import os
+    import signal
+    import time
+
+    from ftplan.program.folder import Program
+
+    prog = Program.create(tmp_path / "prog", policy="greedy", cards=1, max_sorties=1)
+    sortie_dir = prog.sortie_path(1)
+    cmd = [sys.executable, "-m", "ftplan.cli", "program", "fly", str(prog.path)]
+    first = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    card2 = sortie_dir / "maneuvers" / "02_baseline" / "telemetry.csv"
+    deadline = time.monotonic() + 300
+    while not (card2.exists() and card2.stat().st_size > 0):  # card 2 is being recorded
+        assert first.poll() is None, first.stderr.read().decode() if first.stderr else ""
+        assert time.monotonic() < deadline, "card 2 never started"
+        time.sleep(0.05)
+    os.kill(first.pid, signal.SIGKILL)
+    first.wait()
+    card1 = sortie_dir / "maneuvers" / "01_baseline" / "telemetry.csv"
+    kept = card1.read_bytes()
+    assert not (sortie_dir / "maneuvers" / "02_baseline" / "recording.yaml").exists() or (
+        "complete" not in (sortie_dir / "maneuvers" / "02_baseline" / "recording.yaml").read_text()
+    ), "killed too late to test a resume mid-card"
+
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=500)
+    assert again.returncode == 0, again.stderr
+    assert "Traceback" not in again.stderr
+    sortie = Sortie.load(sortie_dir)
+    assert sortie.phase.value == "done"
+    assert card1.read_bytes() == kept
+    assert [s.kind for s in sortie.slots()] == ["baseline"] * 3 + ["planned"]
+    assert all(s.updated for s in sortie.slots())
+    events = [e["event"] for e in sortie.events()]
+    # card 2's cut recording discarded (kept aside, not deleted), then flown again
+    i = events.index("recording_discarded")
+    assert events[i - 1] == "recording_started" and events[i + 1] == "recording_started"
+    assert events.count("recording_discarded") == 1 and events.count("updated") == 4
