@@ -264,3 +264,22 @@ def test_the_mach_warp_survives_the_sparse_file(setup, tmp_path):
     m1, v1 = sp.predict(grid)
     m2, v2 = back.predict(grid)
     assert np.array_equal(m1, m2) and np.array_equal(v1, v2)
+
+
+def test_a_programs_sparse_fit_warm_starts_from_the_prior_sortie(setup):
+    """fit_belief past the switch with `start` (a program's previous sortie): the bound is
+    optimised from start's hyperparameters as a refit is (no restarts, the refit cap), with
+    start's scaling and mean; cold, it is the restarted fit."""
+    from ftplan.belief.kinds import fit_belief
+
+    s, cands, grid = setup
+    gp = dataclasses.replace(s.gp, sparse_above=1000, inducing_points=500, max_fit_points=600)
+    settings = dataclasses.replace(s, gp=gp)
+    ex = synthetic_belief(1500, s, cands, seed=9)
+    prior = GPBelief.fit(ex.x[:800], ex.y[:800], settings)
+    warm = fit_belief(ex.x, ex.y, settings, anchors=grid, start=prior)
+    cold = fit_belief(ex.x, ex.y, settings, anchors=grid)
+    assert isinstance(warm, SparseGPBelief) and isinstance(cold, SparseGPBelief)
+    assert warm.scaling is prior.scaling and warm.mean is prior.mean
+    assert warm.fit_report["iterations"] <= 3 * (gp.refit_max_iterations + 2)  # as a refit
+    assert warm.fit_report["iterations"] < cold.fit_report["iterations"]

@@ -60,10 +60,10 @@ def fit_belief(
 ) -> Belief:
     """The fit at fit-baseline of the belief gp.kind asks for at this n (`trims`: the exact
     GP's gp.trend; the sparse belief has none, a settings check). `start`: a program's previous
-    sortie, whose scaling, mean and hyperparameters warm-start the exact fit; the sparse fit
-    starts cold (its inducing inputs are chosen afresh)."""
+    sortie, whose scaling, mean and hyperparameters warm-start the fit of either kind (as a
+    refit does: no restarts, gp.refit_max_iterations); the inducing inputs are chosen afresh."""
     if wants_sparse(settings, np.atleast_2d(x).shape[0]):
-        return SparseGPBelief.fit(x, y, settings, anchors=anchors)
+        return SparseGPBelief.fit(x, y, settings, start=start, anchors=anchors)
     return GPBelief.fit(x, y, settings, start=start, trims=trims)
 
 
