@@ -15,6 +15,16 @@ moment about the CG is ~0 in trimmed flight, so there is no intercept:
     h = [da, dde, qhat] (+ the same times (M - mach_ref) with `mach_terms`)
     da = alpha - alpha0, dde = de - de0, qhat = q cbar / (2V), V = sqrt(2 qbar / rho).
 
+`quasi_static` (gp.trend: trim_qs) writes the elevator as its maneuver's quasi-static schedule
+plus the rest: h = [da, dde - s da, qhat], s = d(de)/d(alpha) by least squares over the
+maneuver's own states (no Cm). The same three coefficients in another order:
+    Cm_a da + Cm_de dde = (Cm_a + s Cm_de) da + Cm_de (dde - s da),
+but the first is now one coefficient for every maneuver, the moment along the elevator schedule
+the pilot flew (~0: a slow pull has q-dot ~ 0, so the measured moment is ~0 along it), where
+the plain basis has to carry Cm_a and Cm_de separately, -0.94 to -0.99 correlated in da and
+dde, to a condition whose s differs (static margin changes with Mach). Cm_alpha at a state is
+then c_1 - s c_2, with s of the nearest maneuver (Mach-dependent through the schedules).
+
 No p-hat or r-hat: a symmetric aircraft's Cm is even in the lateral rates, so a linear term
 is zero by symmetry (the inertial coupling is already in the measured Cm).
 
@@ -48,14 +58,15 @@ _TRIM_MACH_UNIT, _TRIM_LOG_RHO_UNIT = 0.05, 0.1
 
 @dataclass(frozen=True)
 class TrimTable:
-    """Trim (alpha0, de0) of each recorded maneuver at its flight condition (Mach, rho)."""
+    """Trim (alpha0, de0) of each recorded maneuver at its flight condition (Mach, rho), and
+    its elevator schedule s = d(de)/d(alpha) (a 5th column; tables stored before have 4)."""
 
-    table: np.ndarray  # (k, 4): mach, rho, alpha0, de0
+    table: np.ndarray  # (k, 4 or 5): mach, rho, alpha0, de0[, s]
 
     def __post_init__(self) -> None:
         t = np.atleast_2d(np.asarray(self.table, float))
-        if t.shape[1] != 4 or t.shape[0] == 0 or not np.all(np.isfinite(t)):
-            raise ValueError("a trim table needs finite rows (mach, rho, alpha0, de0)")
+        if t.shape[1] not in (4, 5) or t.shape[0] == 0 or not np.all(np.isfinite(t)):
+            raise ValueError("a trim table needs finite rows (mach, rho, alpha0, de0[, s])")
         object.__setattr__(self, "table", t)
 
     @classmethod
@@ -70,18 +81,29 @@ class TrimTable:
             t = np.asarray(t, float)
             first = x[t - t[0] <= seconds] if t.size else x[:1]
             first = first if len(first) else x[:1]
-            rows.append([first[:, MACH].mean(), first[:, RHO].mean(),
-                         first[:, ALPHA].mean(), first[:, DE].mean()])  # fmt: skip
+            a0, de0 = first[:, ALPHA].mean(), first[:, DE].mean()
+            da, dde = x[:, ALPHA] - a0, x[:, DE] - de0
+            s = float(da @ dde / (da @ da)) if da @ da > 0 else 0.0  # no intercept, as h
+            rows.append([first[:, MACH].mean(), first[:, RHO].mean(), a0, de0, s])
         return cls(np.array(rows, float))
 
-    def lookup(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(alpha0, de0) per row: the trim of the nearest recorded condition."""
+    def _nearest(self, states: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(states)
         dm = (x[:, None, MACH] - self.table[None, :, 0]) / _TRIM_MACH_UNIT
         rho = np.maximum(x[:, None, RHO], 1e-12)
         dr = np.log(rho / self.table[None, :, 1]) / _TRIM_LOG_RHO_UNIT
-        k = np.argmin(dm * dm + dr * dr, axis=1)
+        return np.argmin(dm * dm + dr * dr, axis=1)
+
+    def lookup(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(alpha0, de0) per row: the trim of the nearest recorded condition."""
+        k = self._nearest(states)
         return self.table[k, 2], self.table[k, 3]
+
+    def schedule(self, states: np.ndarray) -> np.ndarray:
+        """s = d(de)/d(alpha) per row: the elevator schedule of the nearest recorded maneuver."""
+        if self.table.shape[1] < 5:
+            raise NumericalError("this trim table has no elevator schedules (gp.trend: trim_qs)")
+        return self.table[self._nearest(states), 4]
 
 
 @dataclass(frozen=True)
@@ -92,10 +114,12 @@ class TrendBasis:
     mean_chord_ft: float
     mach_terms: bool = False
     mach_ref: float = 0.7  # centre of the T-38 events (M0.44-0.89)
+    quasi_static: bool = False  # h = [da, dde - s da, qhat] (module docstring)
 
     @property
     def names(self) -> tuple[str, ...]:
-        base = ("d_alpha", "d_de", "qhat")
+        base = ("d_alpha_sched", "d_de_off_sched", "qhat") if self.quasi_static else (
+            "d_alpha", "d_de", "qhat")  # fmt: skip
         return base + tuple(f"{n}*dM" for n in base) if self.mach_terms else base
 
     @property
@@ -111,6 +135,8 @@ class TrendBasis:
     def features(self, states: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(np.asarray(states, float))
         da, dde, qh, dm = self._parts(x)
+        if self.quasi_static:
+            dde = dde - self.trims.schedule(x) * da
         cols = [da, dde, qh]
         if self.mach_terms:
             cols += [da * dm, dde * dm, qh * dm]
@@ -121,8 +147,9 @@ class TrendBasis:
         x = np.atleast_2d(np.asarray(states, float))
         da, dde, qh, dm = self._parts(x)
         zero = np.zeros(len(x))
-        if dim == ALPHA:
-            g = [np.ones(len(x)), zero, zero]
+        if dim == ALPHA:  # the schedule s (nearest maneuver's) has no slope, as the trims
+            s = self.trims.schedule(x) if self.quasi_static else zero
+            g = [np.ones(len(x)), -s, zero]
         elif dim == DE:
             g = [zero, np.ones(len(x)), zero]
         elif dim == Q:  # qhat = q cbar / (2V)
@@ -137,6 +164,8 @@ class TrendBasis:
         if not self.mach_terms:
             return np.column_stack(g)
         if dim == MACH:
+            if self.quasi_static:
+                dde = dde - self.trims.schedule(x) * da
             return np.column_stack([zero, zero, zero, da, dde, qh])
         return np.column_stack(g + [gi * dm for gi in g])
 
@@ -209,7 +238,8 @@ def trend_from_settings(
     if trims is None:
         raise NumericalError(f"gp.trend: {gp.trend} needs each maneuver's trim (none given)")
     mach = gp.trend == "trim_mach"
-    basis = TrendBasis(trims, settings.aircraft.mean_chord_ft, mach_terms=mach)
+    qs = gp.trend == "trim_qs"
+    basis = TrendBasis(trims, settings.aircraft.mean_chord_ft, mach_terms=mach, quasi_static=qs)
     sd = np.asarray(gp.trend_prior_sd, float)
     return TrendKernel(base, basis, np.concatenate([sd, sd]) if mach else sd, scaling)
 

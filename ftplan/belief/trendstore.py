@@ -23,6 +23,7 @@ def extra_arrays(kernel: Matern52ARD | TrendKernel, noise: QbarNoise | None) -> 
             trend_prior_sd=kernel.prior_sd,
             trend_mach_terms=np.int64(b.mach_terms),
             trend_mach_ref=np.float64(b.mach_ref),
+            trend_quasi_static=np.int64(b.quasi_static),
         )
     if noise is not None:
         out["noise_qbar_ref_psf"] = np.float64(noise.qbar_ref_psf)
@@ -42,5 +43,6 @@ def kernel_from_arrays(
         chord_ft,
         mach_terms=bool(int(data["trend_mach_terms"])),
         mach_ref=float(data["trend_mach_ref"]),
+        quasi_static="trend_quasi_static" in data and bool(int(data["trend_quasi_static"])),
     )
     return TrendKernel(base, basis, data["trend_prior_sd"], scaling), noise

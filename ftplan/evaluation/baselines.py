@@ -19,7 +19,8 @@ from ftplan.settings import Settings
 
 
 def trim_basis(settings: Settings, trims: TrimTable) -> TrendBasis:
-    """The configured trend's basis (gp.trend), or the plain trim one when there is none."""
+    """The configured trend's basis (gp.trend), or the plain trim one when there is none; for
+    trim_qs the plain one too, so the baseline stays least squares on (d_alpha, d_de, qhat)."""
     mach = settings.gp.trend == "trim_mach"
     return TrendBasis(trims, settings.aircraft.mean_chord_ft, mach_terms=mach)
 

@@ -87,7 +87,7 @@ GP_OPTIMIZERS = ("nelder-mead", "map-lbfgsb")
 GP_KINDS = ("exact", "sparse")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
-GP_TRENDS = ("none", "trim", "trim_mach")  # belief/trend.py
+GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 GP_MACH_WARPS = ("none", "prandtl_glauert")  # belief/warp.py
 
@@ -131,6 +131,7 @@ class GPSettings:
     refit_growth: float = field(default=0.0, metadata=value_range(0.0, 10.0))
     # ftplan (issue 22): explicit-basis trend integrated out as a kernel term (belief/trend.py):
     # none | trim (d_alpha, d_de, qhat from each maneuver's trim) | trim_mach (also x (M - 0.7))
+    # | trim_qs (d_alpha, d_de - s d_alpha, qhat; s the maneuver's elevator schedule)
     trend: str = "none"
     # prior sd of the trend coefficients (alpha per rad, de per rad, qhat; the Mach terms the
     # same per unit Mach): B = diag(sd^2), vague against plausible values (|Cm_a| < 1.5/rad)
