@@ -1,4 +1,5 @@
-"""Oracle tests of the elevator-schedule trend basis (gp.trend: trim_qs, belief/trend.py)."""
+"""Oracle tests of the elevator-schedule trend basis (gp.trend: trim_qs) and the speed term
+(gp.trend_mach_increment), belief/trend.py."""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ def _maneuver(mach: float, slope: float, n: int, seed: int) -> tuple[np.ndarray,
     de = -0.02 + slope * (alpha - 0.05) + 0.004 * rng.standard_normal(n)
     de[:6] = -0.02
     x = np.column_stack([
-        np.full(n, mach), np.full(n, 1.1e-3), np.full(n, 300.0), np.zeros(n),
+        mach + 0.01 * np.sin(0.1 * t), np.full(n, 1.1e-3), np.full(n, 300.0), np.zeros(n),
         0.02 * np.cos(0.3 * t), np.zeros(n), alpha, de,
     ])  # fmt: skip
     return x, t
@@ -60,17 +61,28 @@ def test_within_one_maneuver_a_reparametrisation_of_the_plain_basis() -> None:
     np.testing.assert_allclose(bq, [bp[0] + s * bp[1], bp[1], bp[2]], rtol=1e-8)
 
 
-def test_posterior_gradient_matches_finite_differences() -> None:
+def test_speed_term_is_mach_minus_the_nearest_trim_mach() -> None:
+    xs, _, trims = _two()
+    for x, row in zip(xs, trims.table, strict=True):
+        h = TrendBasis(trims, CHORD, quasi_static=True, mach_increment=True).features(x)
+        np.testing.assert_allclose(h[:, 3], x[:, 0] - x[:6, 0].mean(), atol=1e-15)
+        assert row[0] == pytest.approx(x[:6, 0].mean())
+    assert TrendBasis(trims, CHORD, mach_increment=True).names[-1] == "d_mach"
+
+
+@pytest.mark.parametrize(("qs", "dm"), [(True, False), (True, True), (False, True)])
+def test_posterior_gradient_matches_finite_differences(qs: bool, dm: bool) -> None:
     xs, _, trims = _two()
     x = np.vstack(xs)
-    y = -0.5 * x[:, 6] - 0.9 * x[:, 7] + 1e-3 * np.sin(40 * x[:, 6])
+    y = -0.5 * x[:, 6] - 0.9 * x[:, 7] + 0.05 * x[:, 0] + 1e-3 * np.sin(40 * x[:, 6])
     scaling = InputScaling.from_data(x)
-    basis = TrendBasis(trims, CHORD, quasi_static=True)
-    kern = TrendKernel(Matern52ARD(np.full(8, 0.7), 1e-6), basis, np.full(3, 2.0), scaling)
+    basis = TrendBasis(trims, CHORD, quasi_static=qs, mach_increment=dm)
+    sd = np.full(basis.size, 2.0)
+    kern = TrendKernel(Matern52ARD(np.full(8, 0.7), 1e-6), basis, sd, scaling)
     gp = GPBelief(x[::2], y[::2], kernel=kern, mean=MorelliMean((0.0,) * 10, CHORD),
                   noise_variance=1e-6, scaling=scaling)  # fmt: skip
     x0 = x[[10, 90, 130]]
-    dims = [6, 7, 4]
+    dims = [6, 7, 4, 0]
     g, _ = posterior_gradient(gp, x0, dims)
     for j, d in enumerate(dims):
         eps = 1e-6 * scaling.span[d]

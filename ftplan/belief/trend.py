@@ -25,6 +25,10 @@ the plain basis has to carry Cm_a and Cm_de separately, -0.94 to -0.99 correlate
 dde, to a condition whose s differs (static margin changes with Mach). Cm_alpha at a state is
 then c_1 - s c_2, with s of the nearest maneuver (Mach-dependent through the schedules).
 
+`mach_increment` (gp.trend_mach_increment) appends dM = M - M0, M0 the trim Mach of the
+nearest maneuver: the speed term of the classic equation-error model (Cm_u u-hat), the
+moment of a Mach drift during a maneuver (no coefficient is shared with the Mach terms).
+
 No p-hat or r-hat: a symmetric aircraft's Cm is even in the lateral rates, so a linear term
 is zero by symmetry (the inertial coupling is already in the measured Cm).
 
@@ -99,6 +103,10 @@ class TrimTable:
         k = self._nearest(states)
         return self.table[k, 2], self.table[k, 3]
 
+    def trim_mach(self, states: np.ndarray) -> np.ndarray:
+        """M0 per row: the trim Mach of the nearest recorded condition."""
+        return self.table[self._nearest(states), 0]
+
     def schedule(self, states: np.ndarray) -> np.ndarray:
         """s = d(de)/d(alpha) per row: the elevator schedule of the nearest recorded maneuver."""
         if self.table.shape[1] < 5:
@@ -115,12 +123,14 @@ class TrendBasis:
     mach_terms: bool = False
     mach_ref: float = 0.7  # centre of the T-38 events (M0.44-0.89)
     quasi_static: bool = False  # h = [da, dde - s da, qhat] (module docstring)
+    mach_increment: bool = False  # h += [M - M0]
 
     @property
     def names(self) -> tuple[str, ...]:
         base = ("d_alpha_sched", "d_de_off_sched", "qhat") if self.quasi_static else (
             "d_alpha", "d_de", "qhat")  # fmt: skip
-        return base + tuple(f"{n}*dM" for n in base) if self.mach_terms else base
+        names = base + tuple(f"{n}*dM" for n in base) if self.mach_terms else base
+        return names + ("d_mach",) if self.mach_increment else names
 
     @property
     def size(self) -> int:
@@ -140,11 +150,18 @@ class TrendBasis:
         cols = [da, dde, qh]
         if self.mach_terms:
             cols += [da * dm, dde * dm, qh * dm]
+        if self.mach_increment:
+            cols.append(x[:, MACH] - self.trims.trim_mach(x))
         return np.column_stack(cols)
 
     def gradient(self, states: np.ndarray, dim: int) -> np.ndarray:
         """d h / d x_dim (n, size) in physical units (the trim lookup has no slope)."""
-        x = np.atleast_2d(np.asarray(states, float))
+        g = self._gradient(np.atleast_2d(np.asarray(states, float)), dim)
+        if not self.mach_increment:
+            return g
+        return np.column_stack([g, np.full(len(g), 1.0 if dim == MACH else 0.0)])
+
+    def _gradient(self, x: np.ndarray, dim: int) -> np.ndarray:
         da, dde, qh, dm = self._parts(x)
         zero = np.zeros(len(x))
         if dim == ALPHA:  # the schedule s (nearest maneuver's) has no slope, as the trims
@@ -239,9 +256,14 @@ def trend_from_settings(
         raise NumericalError(f"gp.trend: {gp.trend} needs each maneuver's trim (none given)")
     mach = gp.trend == "trim_mach"
     qs = gp.trend == "trim_qs"
-    basis = TrendBasis(trims, settings.aircraft.mean_chord_ft, mach_terms=mach, quasi_static=qs)
+    dm = gp.trend_mach_increment
+    basis = TrendBasis(
+        trims, settings.aircraft.mean_chord_ft, mach_terms=mach, quasi_static=qs, mach_increment=dm
+    )
     sd = np.asarray(gp.trend_prior_sd, float)
-    return TrendKernel(base, basis, np.concatenate([sd, sd]) if mach else sd, scaling)
+    sd = np.concatenate([sd, sd]) if mach else sd
+    sd = np.append(sd, gp.trend_mach_increment_prior_sd) if dm else sd
+    return TrendKernel(base, basis, sd, scaling)
 
 
 def coefficient_posterior(

@@ -24,10 +24,15 @@ def extra_arrays(kernel: Matern52ARD | TrendKernel, noise: QbarNoise | None) -> 
             trend_mach_terms=np.int64(b.mach_terms),
             trend_mach_ref=np.float64(b.mach_ref),
             trend_quasi_static=np.int64(b.quasi_static),
+            trend_mach_increment=np.int64(b.mach_increment),
         )
     if noise is not None:
         out["noise_qbar_ref_psf"] = np.float64(noise.qbar_ref_psf)
     return out
+
+
+def _flag(data: Mapping[str, np.ndarray], key: str) -> bool:
+    return key in data and bool(int(data[key]))  # absent in files written before it
 
 
 def kernel_from_arrays(
@@ -43,6 +48,7 @@ def kernel_from_arrays(
         chord_ft,
         mach_terms=bool(int(data["trend_mach_terms"])),
         mach_ref=float(data["trend_mach_ref"]),
-        quasi_static="trend_quasi_static" in data and bool(int(data["trend_quasi_static"])),
+        quasi_static=_flag(data, "trend_quasi_static"),
+        mach_increment=_flag(data, "trend_mach_increment"),
     )
     return TrendKernel(base, basis, data["trend_prior_sd"], scaling), noise

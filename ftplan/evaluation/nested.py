@@ -8,7 +8,8 @@ whole procedure (choose, then fit) does on a flight condition it has not seen.
     python -m ftplan.evaluation.nested DIR [--json]    (DIR: an imported sortie, e.g. the T-38's)
 
 The variants (declared in docs/t38-validation.md before any was scored): the trend with or
-without Mach terms, or on each maneuver's elevator schedule (trim_qs), x the noise model
+without Mach terms, or on each maneuver's elevator schedule (trim_qs), with or without the
+speed term M - M0 (+dM), x the noise model
 (constant sigma_n^2 with the profile's floor, or q-bar scaled with the trend-residual floor),
 x the 5 Hz samples all or every 5th (1 s apart).
 """
@@ -33,14 +34,17 @@ from ftplan.settings import Settings
 from ftplan.sortie.folder import Sortie
 
 VARIANTS: dict[str, dict[str, object]] = {
-    f"{t}/{n}/s{k}": {"trend": t, **noise, "train_stride": k}
+    f"{t}{'+dM' if dm else ''}/{n}/s{k}": {
+        "trend": t, "trend_mach_increment": dm, **noise, "train_stride": k
+    }
     for t in ("trim", "trim_mach", "trim_qs")
+    for dm in (False, True)
     for n, noise in (
         ("const", {"noise_model": "constant", "noise_floor_from_trend": False}),
         ("qbar", {"noise_model": "qbar", "noise_floor_from_trend": True}),
     )
     for k in (1, 5)
-}
+}  # fmt: skip
 
 Event = tuple[int, str, np.ndarray, np.ndarray, np.ndarray]
 

@@ -137,6 +137,12 @@ class GPSettings:
     # same per unit Mach): B = diag(sd^2), vague against plausible values (|Cm_a| < 1.5/rad)
     trend_prior_sd: tuple[float, float, float] = (3.0, 3.0, 50.0)
     trend_trim_seconds: float = field(default=1.0, metadata=value_range(0.0, 60.0))
+    # add dM = M - M0 (M0 the maneuver's trim Mach) to the basis: the speed term Cm_M of the
+    # classic equation-error model, prior sd per unit Mach
+    trend_mach_increment: bool = False
+    trend_mach_increment_prior_sd: float = field(
+        default=3.0, metadata=value_range(0.0, None, open_lo=True)
+    )
     # observation noise: constant sigma_n^2, or sigma_n^2 (qbar_ref / qbar)^2 (belief/noise.py)
     noise_model: str = "constant"
     noise_qbar_ref_psf: float = field(default=300.0, metadata=value_range(0.0, None, open_lo=True))
