@@ -69,7 +69,9 @@ settings:
     # ftplan (issue 22): the trim-referenced equation-error trend integrated out (belief/trend.py),
     # noise sigma_n^2 (300 psf / qbar)^2 held at or above the trend's residual (belief/noise.py),
     # trained on every 5th sample (1 s apart: the SG derivative's error is correlated over 0.8 s).
-    # Chosen by nested leave-one-event-out in all five folds (docs/t38-validation.md).
+    # Chosen by nested leave-one-event-out (docs/t38-validation.md): in all five folds against
+    # constant noise and Mach terms; in 3 of 5 against trim_qs (the elevator-schedule basis),
+    # in 5 of 5 against the speed term (trend_mach_increment).
     trend: trim
     noise_model: qbar
     noise_qbar_ref_psf: 300.0
