@@ -20,8 +20,11 @@ HEARTBEAT_S = 15.0
 
 
 def cards_recorded(out_dir: Path) -> int:
-    """Cards with a recording in OUT's sortie folders (finished or being flown)."""
-    return sum(1 for _ in out_dir.glob("*/maneuvers/*/telemetry.csv"))
+    """Cards with a recording in OUT's sortie folders (finished or being flown), a program
+    campaign's (OUT/<program>/sorties/NN/) too."""
+    return sum(1 for _ in out_dir.glob("*/maneuvers/*/telemetry.csv")) + sum(
+        1 for _ in out_dir.glob("*/sorties/*/maneuvers/*/telemetry.csv")
+    )
 
 
 class CampaignProgress:
@@ -37,11 +40,13 @@ class CampaignProgress:
         log: bool,
         first_s: float = FIRST_S,
         every_s: float = HEARTBEAT_S,
+        unit: str = "sorties",
     ) -> None:
         self.status, self.out_dir, self.what, self.total, self.log = (
             status, out_dir, what, total, log,
         )  # fmt: skip
         self.first_s, self.every_s = first_s, every_s
+        self.unit = unit  # what finishes: sorties, or a program campaign's programs
         self.done = 0
         self.t0 = time.monotonic()
         self._stop = threading.Event()
@@ -70,21 +75,22 @@ class CampaignProgress:
         if self.log:
             typer.echo(
                 self._line(
-                    f"flying {self.what} into {self.out_dir}: a line per finished sortie and "
+                    f"flying {self.what} into {self.out_dir}: a line per finished "
+                    f"{self.unit[:-1]} and "
                     f"the cards recorded every {self.every_s:.0f} s"
                 ),
                 err=True,
             )
         while not self._stop.wait(self.every_s):
             cards = cards_recorded(self.out_dir)
-            what = f"{self.done}/{self.total} sorties done, {cards} cards recorded"
-            self.status.update(f"flying sorties: {what}")
+            what = f"{self.done}/{self.total} {self.unit} done, {cards} cards recorded"
+            self.status.update(f"flying {self.unit}: {what}")
             if self.log:
                 typer.echo(self._line(what), err=True)
 
     def finished(self, done: int, total: int, name: str) -> None:
-        """run_campaign's callback: one sortie finished (or failed)."""
+        """run_campaign's callback: one sortie (or program) finished (or failed)."""
         self.done = done
-        self.status.update(f"flying sorties: {done}/{total} done (last: {name})")
+        self.status.update(f"flying {self.unit}: {done}/{total} done (last: {name})")
         if self.log:
             typer.echo(self._line(f"{done}/{total}  {name}"), err=True)

@@ -161,6 +161,23 @@ def campaign(
             show_default=False,
         ),
     ] = None,
+    program: Annotated[
+        bool,
+        typer.Option(
+            "--program",
+            help="Each run of each policy is one whole program (sorties until the spec is met "
+            "or --max-sorties), OUT/<profile>-[<truth>-]<policy>-<run>/; the report compares "
+            "fuel-to-spec and sorties-to-spec.",
+        ),
+    ] = False,
+    max_sorties: Annotated[
+        int | None,
+        typer.Option(help="--program: sorties per program at most (default 10).", min=1),
+    ] = None,
+    spec: Annotated[
+        Path | None,
+        typer.Option(help="--program: the spec file (default: configs/spec/default.yaml)."),
+    ] = None,
     json_out: JsonFlag = False,
 ) -> None:
     """Fly closed-loop sorties on the stand-in in parallel worker processes, then report.
@@ -172,7 +189,21 @@ def campaign(
     same ftplan installed and OUT on a shared disk at the same path). A sortie whose worker dies
     fails alone and is reported; run the same command again to fly it from the start with its
     seed. Sorties already complete in OUT are kept, so a campaign can be resumed.
+
+    With --program every run is a whole program instead (`ftplan program`), resumed where it
+    stopped when the same command runs again.
     """
+    if program or max_sorties is not None or spec is not None:
+        from ftplan.cli.program_campaign import program_campaign
+
+        program_campaign(
+            out_dir, program=program, policies=policies, runs=runs, workers=workers, seed=seed,
+            planner_maneuvers=planner_maneuvers, config=config, profiles=profiles,
+            fuel_budget=fuel_budget, fuel_reserve=fuel_reserve, fuel_budgets=fuel_budgets,
+            truths=truths, scheduler=scheduler, max_sorties=max_sorties, spec=spec,
+            json_out=json_out,
+        )  # fmt: skip
+        return
     from ftplan.campaign.run import parse_fuel_budgets, parse_policies, run_campaign
     from ftplan.report import build_report, write_figures
     from ftplan.settings import parse_profiles

@@ -19,6 +19,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ftplan import __version__
 from ftplan.core.errors import ConfigError, SortieError
@@ -29,6 +30,9 @@ from ftplan.program.matrix import fixed_card_for
 from ftplan.settings import Settings, build, load_settings, with_fuel_budget
 from ftplan.sortie.data import last_fuel_and_mach
 from ftplan.sortie.folder import POLICIES, Phase, Sortie
+
+if TYPE_CHECKING:
+    from ftplan.sim.truths import Truth
 
 PROGRAM_FILE = "program.yaml"
 
@@ -45,6 +49,7 @@ class ProgramInfo:
     max_sorties: int
     created: str
     ftplan_version: str
+    truth: str = "nominal"  # the stand-in's aerodynamics; PROG/truth.yaml holds a non-nominal one
 
 
 class ProgramError(SortieError):
@@ -73,6 +78,7 @@ class Program:
         seed: int = 0,
         source: str = "sim",
         config: str | Path | None = None,
+        truth: Truth | None = None,
     ) -> Program:
         path = Path(path)
         if policy not in POLICIES:
@@ -107,6 +113,7 @@ class Program:
             max_sorties=int(max_sorties),
             created=now_iso(),
             ftplan_version=__version__,
+            truth="nominal" if truth is None else truth.name,
         )
         try:
             (path / "sorties").mkdir(parents=True, exist_ok=True)
@@ -114,6 +121,10 @@ class Program:
             raise ProgramError(f"{path}: cannot create the folder: {e.strerror}") from None
         atomic_write_yaml(path / "config.yaml", settings.to_dict())
         atomic_write_yaml(path / SPEC_FILE, spec.to_dict())
+        if truth is not None and truth.name != "nominal":
+            from ftplan.sim.truths import write_snapshot  # JSBSim only for stand-in truths
+
+            write_snapshot(path, truth)
         atomic_write_yaml(path / PROGRAM_FILE, dataclasses.asdict(info))  # last: complete
         return cls.load(path)
 
@@ -137,6 +148,17 @@ class Program:
         if info.policy not in POLICIES:
             raise ProgramError(f"{path / PROGRAM_FILE}: policy: {info.policy!r} is unknown")
         return cls(path, info, settings, spec)
+
+    def truth(self) -> Truth | None:
+        """The stand-in truth every sortie is flown on (None: nominal)."""
+        if self.info.truth == "nominal":
+            return None
+        from ftplan.sim.truths import read_snapshot
+
+        try:
+            return read_snapshot(self.path, self.info.truth)
+        except ConfigError as e:
+            raise ProgramError(str(e)) from None
 
     # ---- sorties
 
@@ -212,6 +234,7 @@ class Program:
             source=self.info.source,
             prior=tuple(f"../{i:02d}" for i in range(1, number)),
             baseline=first or baseline,
+            truth=self.truth(),
         )
         atomic_write_yaml(sortie.path / SPEC_FILE, self.spec.to_dict())
         sortie.log("program", program=str(self.path), number=number, prior=number - 1)
