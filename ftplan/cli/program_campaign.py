@@ -11,7 +11,7 @@ from pathlib import Path
 import typer
 
 from ftplan.cli.base import _print_json, err, out
-from ftplan.core.errors import ConfigError
+from ftplan.core.errors import ConfigError, FtplanError
 
 
 def _check_options(
@@ -105,7 +105,7 @@ def program_campaign(
                 total,
                 not err.is_terminal,
                 unit="programs",
-            )  # fmt: skip
+            )
         )
         result = run_programs(
             out_dir, jobs, workers=workers, executor=executor, progress=progress.finished
@@ -115,10 +115,15 @@ def program_campaign(
         typer.echo(f"ftplan: program {name} failed: {' '.join(msg.split())}", err=True)
     failed = dict(result.failures)
     entries = []
-    for j in jobs:  # every program, a failed one with what it flew and why it stopped
-        with contextlib.suppress(Exception if Path(j.path).name in failed else ()):
-            entries.append(program_entry(Path(j.path), failed.get(Path(j.path).name)))
-    summary = summarize(entries)
+    for j in jobs:  # every program; a failed one with what it flew and why it stopped
+        name = Path(j.path).name
+        try:
+            entries.append(program_entry(Path(j.path), failed.get(name)))
+        except FtplanError:
+            if name not in failed:  # a program reported flown must be readable
+                raise
+    # a failed program's fuel- and sorties-to-spec are unknown: listed, not in the tests
+    summary = summarize([e for e in entries if e["failure"] is None])
     figs = write_burn_down(entries, out_dir / "figures")
     lines = [*report_text(entries, summary), "", f"wall time {wall:.0f} s"]
     data = {"mode": "program", **summary, "programs": entries, "wall_s": wall,

@@ -6,7 +6,8 @@ per policy as a figure.
 A program that did not meet the spec is censored: its fuel-to-spec and sorties-to-spec are not
 known, only that they exceed what it flew. The tests count it with its total fuel and its
 sorties flown (a lower bound, which favours that policy) and every row says how many of each
-side were censored; the policy table gives the number that met the spec beside the means.
+side were censored; the policy table gives the number that met the spec beside the means. A
+program whose task failed is listed with its failure and left out of the means and the tests.
 """
 
 from __future__ import annotations
