@@ -6,6 +6,7 @@ tests against scipy, a resume that flies only what is missing, and bad input as 
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import math
 import shutil
@@ -158,7 +159,9 @@ def test_tiny_program_campaign_matches_its_folders_and_resumes(tmp_path: Path) -
     gone = out / "ftplan-greedy-00" / "sorties" / "02"
     fuel_gone = next(e for e in rep["programs"] if e["name"] == "ftplan-greedy-00")["fuel_lb"]
     shutil.rmtree(gone)
-    r = _cli(*args, cwd=tmp_path, timeout=800)
+    # flown again on a Dask LocalCluster where dask.distributed is installed: a program is a task
+    dask = ("--scheduler", "local") if importlib.util.find_spec("distributed") else ()
+    r = _cli(*args, *dask, cwd=tmp_path, timeout=800)
     assert r.returncode == 0, r.stderr
     again = json.loads(r.stdout)
     assert (gone / "sortie.yaml").exists()

@@ -6,7 +6,10 @@ per policy as a figure.
 A program that did not meet the spec is censored: its fuel-to-spec and sorties-to-spec are not
 known, only that they exceed what it flew. The tests count it with its total fuel and its
 sorties flown (a lower bound, which favours that policy) and every row says how many of each
-side were censored; the policy table gives the number that met the spec beside the means. A
+side were censored; the policy table gives the number that met the spec beside the means. For
+H1: mean(a) > mean(b), a censored a only understates a (the test is conservative), a censored b
+understates b and can make b look cheaper than it is: such a row is flagged not conservative
+(`conservative: false`, `b censored` in the text), and is no evidence that b needs less. A
 program whose task failed is listed with its failure and left out of the means and the tests.
 """
 
@@ -107,6 +110,7 @@ def summarize(entries: Sequence[dict[str, Any]]) -> dict[str, Any]:
                 "n_a": len(ea), "n_b": len(eb),
                 "censored_a": sum(1 for e in ea if e["censored"]),
                 "censored_b": sum(1 for e in eb if e["censored"]),
+                "conservative": not any(e["censored"] for e in eb),
             })  # fmt: skip
     return {"policies": policies, "welch": welch}
 
@@ -156,6 +160,7 @@ def report_text(entries: Sequence[dict[str, Any]], summary: dict[str, Any]) -> l
             f"  {w['group']:<9} {w['metric']:<17} {pair:<22} {_f(w['t'], '7.2f')}  "
             f"{_f(w['df'], '6.1f')}  {_f(w['p'], '7.4f')}   {w['censored_a']}/{w['n_a']}, "
             f"{w['censored_b']}/{w['n_b']}"
+            + ("" if w["conservative"] else "  b censored: no evidence")
         )
     return lines
 
@@ -167,6 +172,7 @@ def write_burn_down(entries: Sequence[dict[str, Any]], out: Path) -> list[Path]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FormatStrFormatter
 
     groups = list(dict.fromkeys(_group(e) for e in entries))
     if not groups:
@@ -190,8 +196,11 @@ def write_burn_down(entries: Sequence[dict[str, Any]], out: Path) -> list[Path]:
         ax.axhline(level, color="k", lw=1, ls="--", label=f"spec level {level:g}")
         ax.set_xlabel("cumulative fuel, lb")
         ax.set_ylabel("spec's Cm 2σ statistic (reachable grid)")
-        ax.set_ylim(bottom=0)
-        ax.set_title(f"{group}: burn-down per program (o: spec met, x: not met)", fontsize=10)
+        ax.set_yscale("log")  # the first sortie's drop and the approach to the level both show
+        for axis in (ax.yaxis.set_major_formatter, ax.yaxis.set_minor_formatter):
+            axis(FormatStrFormatter("%.3g"))
+        ax.set_title(f"{group}: burn-down per program\n(o: spec met, x: not met; the spec's "
+                     "derivative bands are not drawn)", fontsize=9)  # fmt: skip
         ax.legend(fontsize=8)
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
