@@ -175,3 +175,33 @@ def test_tiny_program_campaign_matches_its_folders_and_resumes(tmp_path: Path) -
     r = _cli(*other, cwd=tmp_path)
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1
     assert "max_sorties" in r.stderr
+
+
+def test_prepare_names_truths_budgets_and_seeds_without_flying(tmp_path: Path) -> None:
+    """The folders, as created before anything flies: names, seeds, the truth a program's
+    sorties are created on (a development truth), a per-sortie fuel budget; and a resume that
+    asks for other options is refused."""
+    from ftplan.core.errors import FtplanError
+    from ftplan.program.campaign import prepare_programs
+    from ftplan.program.folder import Program
+    from ftplan.sim.truths import load_truth
+
+    truth = load_truth("cmq-plus30")
+    assert truth.role == "development"
+    kw = dict(seed=7, truths=[load_truth("nominal"), truth], sortie_fuel_lb=800.0, max_sorties=3)
+    jobs = prepare_programs(tmp_path, ["greedy", "fixed"], 2, **kw)
+    names = [Path(j.path).name for j in jobs]
+    assert names[:4] == ["ftplan-nominal-greedy-00", "ftplan-nominal-fixed-00",
+                         "ftplan-cmq-plus30-greedy-00", "ftplan-cmq-plus30-fixed-00"]  # fmt: skip
+    assert len(names) == 8 and [j.seed for j in jobs] == [7] * 4 + [8] * 4
+    prog = Program.load(tmp_path / "ftplan-cmq-plus30-fixed-01")
+    info = yaml.safe_load((prog.path / "program.yaml").read_text())
+    assert (info["seed"], info["truth"], info["sortie_fuel_lb"]) == (8, "cmq-plus30", 800.0)
+    sortie = prog.next_sortie()  # created on the program's truth, seeded from the program's
+    assert sortie.truth_name == "cmq-plus30" and sortie.seed == 801
+    assert yaml.safe_load((sortie.path / "truth.yaml").read_text())["cmq_scale"] == truth.cmq_scale
+    assert sortie.settings.fuel_budget.budget_lb == 800.0
+    again = prepare_programs(tmp_path, ["greedy", "fixed"], 2, **kw)  # resume: the same folders
+    assert again == jobs and (sortie.path / "sortie.yaml").exists()
+    with pytest.raises(FtplanError, match="sortie_fuel_lb"):
+        prepare_programs(tmp_path, ["greedy"], 1, **{**kw, "sortie_fuel_lb": 900.0})
