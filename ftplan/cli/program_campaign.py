@@ -11,7 +11,7 @@ from pathlib import Path
 import typer
 
 from ftplan.cli.base import _print_json, err, out
-from ftplan.core.errors import ConfigError, FtplanError
+from ftplan.core.errors import ConfigError
 
 
 def _check_options(
@@ -58,7 +58,6 @@ def program_campaign(
     from ftplan.cli.campaign_progress import CampaignProgress
     from ftplan.program.campaign import DEFAULT_MAX_SORTIES, prepare_programs, run_programs
     from ftplan.program.campaign_report import (
-        program_entry,
         report_text,
         summarize,
         write_burn_down,
@@ -113,15 +112,8 @@ def program_campaign(
     wall = time.monotonic() - t0
     for name, msg in result.failures:
         typer.echo(f"ftplan: program {name} failed: {' '.join(msg.split())}", err=True)
-    failed = dict(result.failures)
-    entries = []
-    for j in jobs:  # every program; a failed one with what it flew and why it stopped
-        name = Path(j.path).name
-        try:
-            entries.append(program_entry(Path(j.path), failed.get(name)))
-        except FtplanError:
-            if name not in failed:  # a program reported flown must be readable
-                raise
+    # in job order; a program whose worker was lost has no entry (its failure is listed)
+    entries = [result.entries[n] for n in (Path(j.path).name for j in jobs) if n in result.entries]
     # a failed program's fuel- and sorties-to-spec are unknown: listed, not in the tests
     summary = summarize([e for e in entries if e["failure"] is None])
     figs = write_burn_down(entries, out_dir / "figures")

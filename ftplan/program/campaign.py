@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 from ftplan.campaign.run import SINGLE_THREAD_ENV, child_env
 from ftplan.core.errors import ConfigError, FtplanError
 from ftplan.core.fileio import atomic_write_text, move_aside
+from ftplan.core.threads import one_blas_thread
 from ftplan.evaluation.spec import load_spec
 from ftplan.program.fly import fly_program
 from ftplan.program.folder import PROGRAM_FILE, Program, ProgramError
@@ -61,6 +62,7 @@ class ProgramCampaignResult:
     out: Path
     program_dirs: list[Path] = field(default_factory=list)
     failures: list[tuple[str, str]] = field(default_factory=list)
+    entries: dict[str, dict[str, Any]] = field(default_factory=dict)  # name -> report entry
 
 
 def _wanted(
@@ -156,28 +158,31 @@ def prepare_programs(
     return jobs
 
 
-def finished(job: ProgramJob) -> bool:
-    """Nothing left to fly: the spec is met or the limit reached, no sortie unfinished."""
-    try:
-        p = Program.load(job.path)
-        return p.current() is None and (p.complete or len(p.sortie_paths()) >= job.max_sorties)
-    except FtplanError:
-        return False  # broken: let the task report it
+def fly_program_job(job: ProgramJob) -> tuple[str, str | None, dict[str, Any] | None]:
+    """Worker entry: (folder, None or a one-line error, the program's report entry or None).
+    The entry (program/campaign_report.py) is worked out here, in the worker, as the flying
+    is: it loads every sortie's model, seconds a sortie. Never raises across processes."""
+    from ftplan.program.campaign_report import program_entry
 
-
-def fly_program_job(job: ProgramJob) -> tuple[str, str | None]:
-    """Worker entry: (folder, None) or (folder, one-line error). Never raises across processes."""
+    problem = None
     try:
-        # one os.sync() per sortie (fly_next's deferred_sync): an interrupted sortie resumes
+        # a program already done flies nothing; one stopped mid-sortie resumes there. One
+        # os.sync() per sortie (fly_next's deferred_sync)
         fly_program(Program.load(job.path), job.max_sorties, job.sim, deferred_sync=True)
-        return job.path, None
     except FtplanError as e:
-        return job.path, " ".join(str(e).split())
+        problem = " ".join(str(e).split())
     except Exception as e:  # a bug: keep the traceback in the program folder, report one line
         tb = traceback.format_exc()
         with contextlib.suppress(OSError):
             atomic_write_text(Path(job.path) / "error.txt", tb)
-        return job.path, f"{e.__class__.__name__}: {e} (traceback in {job.path}/error.txt)"
+        problem = f"{e.__class__.__name__}: {e} (traceback in {job.path}/error.txt)"
+    try:
+        with one_blas_thread():
+            entry = program_entry(Path(job.path), problem)
+    except Exception as e:  # a program that cannot be read: its failure says why
+        entry = None
+        problem = problem or f"{e.__class__.__name__}: {' '.join(str(e).split())}"
+    return job.path, problem, entry
 
 
 def run_programs(
@@ -188,40 +193,37 @@ def run_programs(
     executor: cf.Executor | None = None,
     progress: Progress | None = None,
 ) -> ProgramCampaignResult:
-    """Fly every unfinished program (one task each) and collect the folders."""
+    """Fly every program to its end (one task each; a finished one is only read) and collect
+    the folders and the report entries."""
     result = ProgramCampaignResult(Path(out))
-    todo = [j for j in jobs if not finished(j)]
-    result.program_dirs.extend(Path(j.path) for j in jobs if j not in todo)
     with contextlib.ExitStack() as stack:
-        if executor is None and todo:
+        if executor is None and jobs:
             n = workers or os.cpu_count() or 1
             # spawn, not fork: fresh interpreters read SINGLE_THREAD_ENV before numpy loads
             stack.enter_context(child_env(SINGLE_THREAD_ENV))
             executor = stack.enter_context(
                 cf.ProcessPoolExecutor(
-                    max_workers=min(n, len(todo)), mp_context=mp.get_context("spawn")
+                    max_workers=min(n, len(jobs)), mp_context=mp.get_context("spawn")
                 )
             )
-        futures = {executor.submit(fly_program_job, j): j for j in todo} if todo else {}
-        done = len(jobs) - len(todo)
-        for fut in cf.as_completed(futures):
+        futures = {executor.submit(fly_program_job, j): j for j in jobs} if jobs else {}
+        for done, fut in enumerate(cf.as_completed(futures), start=1):
             job = futures[fut]
+            entry = None
             try:
-                path, problem = fut.result()
+                path, problem, entry = fut.result()
             except Exception as e:  # a dead worker fails this program only
                 why = " ".join(str(e).split()) or e.__class__.__name__
-                path, problem = (
-                    job.path,
-                    (
-                        f"worker lost ({e.__class__.__name__}: {why}); run the same command again "
-                        "to continue it where it stopped"
-                    ),
-                )
+                path, problem = job.path, (
+                    f"worker lost ({e.__class__.__name__}: {why}); run the same command again "
+                    "to continue it where it stopped"
+                )  # fmt: skip
             if problem is None:
                 result.program_dirs.append(Path(path))
             else:
                 result.failures.append((Path(path).name, problem))
-            done += 1
+            if entry is not None:
+                result.entries[Path(path).name] = entry
             if progress is not None:
                 progress(done, len(jobs), Path(path).name)
     result.program_dirs.sort()
