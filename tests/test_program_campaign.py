@@ -205,3 +205,22 @@ def test_prepare_names_truths_budgets_and_seeds_without_flying(tmp_path: Path) -
     assert again == jobs and (sortie.path / "sortie.yaml").exists()
     with pytest.raises(FtplanError, match="sortie_fuel_lb"):
         prepare_programs(tmp_path, ["greedy"], 1, **{**kw, "sortie_fuel_lb": 900.0})
+
+
+def test_prepare_moves_a_partial_program_aside_and_refuses_a_sortie(tmp_path: Path) -> None:
+    from ftplan.core.errors import FtplanError
+    from ftplan.program.campaign import prepare_programs
+
+    partial = tmp_path / "a" / "ftplan-fixed-00"  # a killed run: program.yaml not written yet
+    partial.mkdir(parents=True)
+    (partial / "config.yaml").write_text("half: written\n")
+    prepare_programs(tmp_path / "a", ["fixed"], 1)
+    assert (partial / "program.yaml").exists()
+    (moved,) = (tmp_path / "a" / "discarded").iterdir()
+    assert (moved / "config.yaml").read_text() == "half: written\n"
+    sortie = tmp_path / "b" / "ftplan-fixed-00"  # a sortie campaign's OUT
+    sortie.mkdir(parents=True)
+    (sortie / "sortie.yaml").write_text("policy: fixed\n")
+    with pytest.raises(FtplanError, match="a sortie, not a program"):
+        prepare_programs(tmp_path / "b", ["fixed"], 1)
+    assert (sortie / "sortie.yaml").read_text() == "policy: fixed\n"

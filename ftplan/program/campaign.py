@@ -82,14 +82,14 @@ def _wanted(
     )  # fmt: skip
 
 
-def _check_kept(program: Program, want: dict[str, Any], new: Program | None) -> None:
+def _check_kept(program: Program, want: dict[str, Any], new: Program) -> None:
     """A program found in OUT must be the one this command asks for (else a one-line error)."""
     info = program.info
     truth = "nominal" if want["truth"] is None else want["truth"].name
     asked = {"policy": want["policy"], "profile": want["profile"], "seed": want["seed"],
-             "truth": truth, "max_sorties": want["max_sorties"]}  # fmt: skip
-    if new is not None:  # what a fresh folder would hold: cards, budget, spec
-        asked.update(cards=new.info.cards, sortie_fuel_lb=new.info.sortie_fuel_lb)
+             "truth": truth, "max_sorties": want["max_sorties"],
+             # what a fresh folder of these options would hold
+             "cards": new.info.cards, "sortie_fuel_lb": new.info.sortie_fuel_lb}  # fmt: skip
     for key, value in asked.items():
         if getattr(info, key) != value:
             raise ProgramError(
@@ -110,6 +110,8 @@ def _prepare_one(path: Path, want: dict[str, Any], scratch: Path) -> None:
         probe = Program.create(scratch / path.name, **want)
         _check_kept(Program.load(path), want, probe)
         return
+    if (path / "sortie.yaml").exists():  # a sortie campaign's folder of the same name
+        raise ProgramError(f"{path}: a sortie, not a program; choose another OUT for --program")
     if path.exists():  # created in part by a killed run (program.yaml is written last)
         move_aside(path)
     Program.create(path, **want)
