@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import blas, lapack
+from scipy.linalg import lapack
 
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
@@ -238,12 +238,14 @@ class SparseGPBelief:
         # mean weights on K(Z, x*): Lz^-T A^-1 b
         self._alpha = sla.solve_triangular(self._lz, self._aw, lower=True, trans="T")
         self._dmat: np.ndarray | None = None  # reduction_matrix, made when first needed
-        self._rfac: np.ndarray | None = None  # reduction_map, made when first needed
+        self._rfac: np.ndarray | None = None  # reduction_factor, made when first needed
 
     def reduction_matrix(self) -> np.ndarray:
-        """R = I - A^-1 (M, M): Sigma(p, q) = k(p, q) - phi_p^T R phi_q, phi = Lz^-1 k(Z, .).
-        R's eigenvalues lie in [0, 1): no ill-conditioning beyond Lz's; the form Kuu^-1 - B^-1
-        (no Gram structure) made S_a indefinite with sigma_n^2 at its 1e-6 floor."""
+        """R = I - A^-1 (M, M), so the posterior covariance is Sigma(p, q) = k(p, q) -
+        phi_p^T R phi_q (phi = Lz^-1 k(Z, .)): one gemm after the triangular solve instead of
+        a second solve (wIVR, planners/sparse_wivr.py). R's eigenvalues lie in [0, 1), so it
+        adds no ill-conditioning to the solve's; the form Kuu^-1 - B^-1 (one gemm with K(Z, .)
+        and no solve) does, and made S_a indefinite with sigma_n^2 at its 1e-6 floor."""
         if self._dmat is None:
             ainv, info = lapack.dpotri(self._la, lower=1)
             if info != 0:
@@ -254,17 +256,13 @@ class SparseGPBelief:
             self._dmat = r
         return self._dmat
 
-    def reduction_map(self) -> np.ndarray:
-        """B = L^T Lz^-1, L L^T = R (+ jitter <= 1e-10: R is semi-definite where no data are):
-        Sigma(p, q) = k(p, q) - w_p^T w_q, w = B k(Z, .), one gemm in the wIVR, not a solve and
-        a multiply (same flops, ~1.4x faster). Kzz is conditioned by the inducing choice and
-        its jitter (cond(Lz) ~ 5e2, M = 1,000): w equals the two-step form to ~1e-13."""
+    def reduction_factor(self) -> np.ndarray:
+        """Lower L with L L^T = R (+ a jitter of at most 1e-10: R is only semi-definite where
+        no data are), so phi_p^T R phi_q = w_p^T w_q with w = L^T phi: one triangular multiply
+        instead of a gemm with R, and every covariance the wIVR forms a Gram matrix."""
         if self._rfac is None:
-            lr = cholesky_with_jitter(self.reduction_matrix(), 0.0, (0.0, 1e-12, 1e-10))[0]
-            lz_inv, info = lapack.dtrtri(self._lz, lower=1)
-            if info != 0:
-                raise NumericalError("sparse GP: the inducing Cholesky factor is singular")
-            self._rfac = blas.dtrmm(1.0, lr, np.tril(lz_inv), lower=1, trans_a=1)
+            r = self.reduction_matrix()
+            self._rfac = cholesky_with_jitter(r, 0.0, (0.0, 1e-12, 1e-10))[0]
         return self._rfac
 
     # ------------------------------------------------------------------ posterior
@@ -291,6 +289,12 @@ class SparseGPBelief:
 
     def scaled(self, states: np.ndarray) -> np.ndarray:
         return self.scaling.transform(states)
+
+    def features(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(phi, psi) = (Lz^-1 K(Z, zs), La^-1 phi) for scaled states zs (wIVR's inputs)."""
+        phi = self.phi(zs)
+        psi = lower_solve(self._la, phi.copy())  # the copy: lower_solve works in place
+        return phi, psi
 
     def predict(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean and latent variance at states (m, 8) (module doc)."""

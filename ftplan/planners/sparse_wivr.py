@@ -14,11 +14,11 @@ With Z = X this is the exact wIVR. (Updating only q(u), A' = A + beta Phi_C Phi_
 tr(S^-1 W^T C W) with S = sigma_n^2 I + Phi_C^T A^-1 Phi_C, credits a candidate only with what
 the inducing inputs can carry: it differed from the exact GP's J_acq by 20-50% at n = 2,000-3,000
 with M = 600-1,500, while the form here stays within a few %, `python -m ftplan.bench scale`.)
-Sigma = K - w^T w with w = L^T phi = B K(Z, .), L L^T = R = I - A^-1 and B = L^T Lz^-1 made
-once per belief; the plan's one large step is w = B K(Z, [G U]) for the grid and the union U
-of all candidates' distinct states, one gemm of O(M^2 (N + |U|)), independent of n; per
-candidate a Cholesky of S_a and one solve against its rows of Sigma(U, G). Repeated states are
-merged exactly (noise / count), as on the exact path.
+Sigma = K - w^T w with w = L^T phi, L L^T = R = I - A^-1 made once per belief; the plan's one
+large step is phi = Lz^-1 K(Z, [G U]) and w = L^T phi for the grid and the union U of all
+candidates' distinct states, O(M^2 (N + |U|)), independent of n; per candidate a Cholesky of
+S_a and one solve against its rows of Sigma(U, G). Repeated states are merged exactly
+(noise / count), as on the exact path.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.linalg import blas
 
 from ftplan.planners.candidate_states import candidate_union, reductions
 
@@ -43,7 +44,11 @@ def sparse_wivr(
         return np.zeros((0, n_eval)), belief.latent_variance(grid)
     zu, groups = candidate_union(belief, trajectories)
     kern = belief.kernel
-    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = B k(Z, .) (SparseGPBelief.reduction_map): one
-    # gemm over [G U], the plan's O(M^2 (N + |U|)) step, then Gram products only
-    w = belief.reduction_map() @ kern(belief.inducing_scaled, np.vstack([zg, zu]))
+    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1
+    # (SparseGPBelief.reduction_factor): one triangular solve and one triangular multiply over
+    # [G U], the plan's O(M^2 (N + |U|)) step, then Gram products only
+    w = belief.phi(np.vstack([zg, zu]))
+    # L^T phi in phi's memory: from the right on phi^T (its bytes in Fortran order), as
+    # lower_solve does; from the left LAPACK would copy phi first
+    w = blas.dtrmm(1.0, belief.reduction_factor(), w.T, side=1, lower=1, overwrite_b=1).T
     return reductions(kern, zg, zu, groups, w, belief.noise_variance, belief.jitter)
