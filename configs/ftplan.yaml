@@ -122,7 +122,10 @@ greedy:
   objective: reward
 
 cost_model:                        # how a card's cost and trajectory are predicted (issue 8)
-  fuel_flow: power                 # flow follows thrust demand (paper: ln mdot = b1 + b2 M + b3 h/1e4)
+  # flow follows the thrust required per weight, Ps/V + K n C_L with K from the drag polar (issue
+  # 22; "power" fitted the load term on the 2 g baseline; paper: ln mdot = b1 + b2 M + b3 h/1e4)
+  fuel_flow: drag
+  induced_drag_k: 0.133            # K = 1 / (pi e AR), AR = 30 ft^2 / 300 ft^2 = 3.0, e = 0.8
   engine_lag_s: 2.0                # first-order lag of fuel flow behind the demand (paper: 0)
   max_fuel_flow_pps: 11.0          # cap of the power form at full afterburner (lb/s)
   transition: energy               # fitted on the flown transitions (paper: k s of flow per knot)
@@ -132,6 +135,10 @@ cost_model:                        # how a card's cost and trajectory are predic
   transition_prior_weight: 3.0
   transition_sink_prior: 5.0       # lb per 1e6 lb ft/s of sink before a same-Mach card (null: none)
   transition_slow_prior: 3.9       # lb per transition to a slower card (null: none)
+  # issue 22: lb per 1e6 ft-lb of kinetic energy gained above transition_transonic_mach (the drag
+  # rise), s of level flow per 100 ft of altitude excursion before a same-Mach card (null: none)
+  transition_physics_prior: [1.0, 3.0]
+  transition_transonic_mach: 0.9
   lift: mach_linear                # paper: Prandtl-Glauert blend (App. A-1)
   synthesis: climb                 # flight path, h, rho, qbar follow the pull-up (paper: constant)
   alpha_rate: backward             # q = gamma' + alpha', causal differences (paper: central)

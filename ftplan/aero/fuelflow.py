@@ -33,10 +33,20 @@ class FuelModel:
     # the engine's maximum flow (full afterburner): the exponential is capped there, else a fit
     # on sub-military baseline data extrapolates a 4 g pull-up to thousands of lb
     max_flow_pps: float | None = None
+    # the "drag" form (ftplan, issue 22): beta = (b1, b2, b3, b4) on M, h/1e4 and the thrust
+    # required per weight T/W - D0/W = Ps/V + K n C_L (drag polar C_D = C_D0 + K C_L^2, so the
+    # induced drag per weight is K n C_L); K = 1 / (pi e AR) from the planform, not fitted:
+    # the g dependence is the drag polar's, and the one fitted load coefficient b4 is the
+    # engine's sensitivity to thrust, determined by the baseline's climbs as well as its 2 g
+    induced_k: float | None = None
 
     @property
     def power(self) -> bool:
-        return len(self.beta) == 5
+        return len(self.beta) == 5 or self.drag
+
+    @property
+    def drag(self) -> bool:
+        return self.induced_k is not None
 
     def flow_pps(
         self,
@@ -49,9 +59,11 @@ class FuelModel:
         caller gives as n_cl (0 if omitted, i.e. the paper form's level-flight intercept)."""
         b = self.beta
         lin = b[0] + b[1] * np.asarray(mach, float) + b[2] * np.asarray(alt_ft, float) / 1e4
-        if self.power:
-            lin = lin + b[3] * np.asarray(ps_over_v, float)
-            lin = lin + b[4] * (0.0 if n_cl is None else np.asarray(n_cl, float))
+        load = 0.0 if n_cl is None else np.asarray(n_cl, float)
+        if self.drag:
+            lin = lin + b[3] * (np.asarray(ps_over_v, float) + self.induced_k * load)
+        elif self.power:
+            lin = lin + b[3] * np.asarray(ps_over_v, float) + b[4] * load
         return self._cap(np.exp(lin))
 
     def fit(
@@ -102,7 +114,7 @@ class FuelModel:
         unless the data span `min_alt_span_ft`."""
         rows, ys = [], []
         for f in flight:
-            x = np.column_stack([f.mach, f.alt_ft / 1e4, f.ps_over_v, f.n_cl])
+            x = self._power_columns(f)
             x = engine_lag(x, f.time_s, self.lag_s)
             ok = np.all(np.isfinite(x), axis=1) & np.isfinite(f.flow_pps) & (f.flow_pps > 0)
             rows.append(x[ok])
@@ -125,10 +137,17 @@ class FuelModel:
         """Predicted flow (lb/s) along a (synthesized or flown) trajectory, lag applied."""
         if not self.power:
             return self.flow_pps(f.mach, f.alt_ft)
-        x = np.column_stack([f.mach, f.alt_ft / 1e4, f.ps_over_v, f.n_cl])
+        x = self._power_columns(f)
         x = engine_lag(x, f.time_s, self.lag_s)
         b = np.asarray(self.beta)
         return self._cap(np.exp(b[0] + x @ b[1:]))
+
+    def _power_columns(self, f: FlightFeatures) -> np.ndarray:
+        """The power form's regressors (M, h/1e4, Ps/V, n C_L); the drag form's (M, h/1e4,
+        Ps/V + K n C_L), the thrust required per weight less the zero-lift drag."""
+        if self.drag:
+            return np.column_stack([f.mach, f.alt_ft / 1e4, f.ps_over_v + self.induced_k * f.n_cl])
+        return np.column_stack([f.mach, f.alt_ft / 1e4, f.ps_over_v, f.n_cl])
 
     def _cap(self, flow: np.ndarray) -> np.ndarray:
         return flow if self.max_flow_pps is None else np.minimum(flow, self.max_flow_pps)

@@ -62,7 +62,7 @@ class AeroModels:
         cm = settings.cost_model
         need = ("time_s", "mach", "qbar_psf", "alpha_rad", "de_rad", "nz_g", "alt_ft")
         need += ("fuel_flow_pps", "fuel_lb")
-        if cm.fuel_flow == "power" or cm.synthesis == "climb":
+        if cm.fuel_flow in ("power", "drag") or cm.synthesis == "climb":
             need += ("vtrue_fps", "q_rads", "p_rads", "r_rads")
         cols: dict[str, list[np.ndarray]] = {k: [] for k in need}
         steady: list[np.ndarray] = []
@@ -90,12 +90,13 @@ class AeroModels:
             transition_width=settings.lift_model.transition_width,
             form=cm.lift,
         ).fit(cl[ok], c["alpha_rad"][ok], c["mach"][ok])
-        if cm.fuel_flow == "power":
+        if cm.fuel_flow in ("power", "drag"):
             feats = [
                 FlightFeatures.from_columns(fr, ac.zero_fuel_weight_lb, ac.wing_area_ft2)
                 for fr in frames
             ]
-            fuel = FuelModel(lag_s=cm.engine_lag_s, max_flow_pps=cm.max_fuel_flow_pps)
+            k = cm.induced_drag_k if cm.fuel_flow == "drag" else None
+            fuel = FuelModel(lag_s=cm.engine_lag_s, max_flow_pps=cm.max_fuel_flow_pps, induced_k=k)
             fuel = fuel.fit_power(feats)
         else:
             fuel = FuelModel().fit(c["fuel_flow_pps"], c["mach"], c["alt_ft"])
@@ -118,17 +119,22 @@ class AeroModels:
             slow = sink and cm.transition_slow_prior is not None
             if slow:
                 prior.append(float(cm.transition_slow_prior))
+            m_dd = None
+            if cm.transition_physics_prior is not None:
+                m_dd = cm.transition_transonic_mach
+                prior += [float(v) for v in cm.transition_physics_prior]
             x = np.empty((0, len(prior)))
             y = np.empty(0)
             if transitions:
                 x = np.vstack([
                     transition_features(st, m1, h_ref, fuel.flow_pps(
                         m1, h_ref, 0.0, level_cl(m1, h_ref, st.weight_lb, ac.wing_area_ft2)),
-                        sink, slow)
+                        sink, slow, m_dd)
                     for st, m1, _ in transitions
                 ])  # fmt: skip
                 y = np.array([f for *_, f in transitions])
-            transition = TransitionFuelModel().fit(x, y, prior, cm.transition_prior_weight)
+            transition = TransitionFuelModel(transonic_mach=m_dd)
+            transition = transition.fit(x, y, prior, cm.transition_prior_weight)
         return cls(lift, fuel, trim, elevator, transition, lateral)
 
     def to_dict(self) -> dict[str, Any]:
@@ -147,6 +153,8 @@ class AeroModels:
             fuel["lag_s"] = self.fuel.lag_s
         if self.fuel.max_flow_pps is not None:
             fuel["max_flow_pps"] = self.fuel.max_flow_pps
+        if self.fuel.induced_k is not None:
+            fuel["induced_k"] = self.fuel.induced_k
         d: dict[str, Any] = {
             "lift": lift,
             "fuel": fuel,
@@ -156,6 +164,8 @@ class AeroModels:
             d["elevator"] = {"terms": list(ELEVATOR_TERMS), "coef": list(self.elevator.coef)}
         if self.transition is not None:
             d["transition"] = {"k": list(self.transition.k), "n_fitted": self.transition.n_fitted}
+            if self.transition.transonic_mach is not None:
+                d["transition"]["transonic_mach"] = self.transition.transonic_mach
         if self.lateral_rads is not None:
             d["lateral"] = {"p_rads": self.lateral_rads[0], "r_rads": self.lateral_rads[1]}
         return d
@@ -167,13 +177,15 @@ class AeroModels:
                 **{k: (str(v) if k == "form" else float(v)) for k, v in d["lift"].items()}
             )
             beta = tuple(float(v) for v in d["fuel"]["beta"])
-            if len(beta) not in (3, 5):
-                raise ValueError("fuel.beta needs 3 numbers (5 for the power form)")
+            k_ind = d["fuel"].get("induced_k")
+            if len(beta) != (4 if k_ind is not None else 3) and len(beta) != 5:
+                raise ValueError("fuel.beta needs 3 numbers (5 for the power form, 4 for drag)")
             cap = d["fuel"].get("max_flow_pps")
             fuel = FuelModel(
                 beta=beta,
                 lag_s=float(d["fuel"].get("lag_s", 0.0)),
                 max_flow_pps=None if cap is None else float(cap),
+                induced_k=None if k_ind is None else float(k_ind),
             )
             trim = TrimModel(c0=float(d["trim"]["c0"]), c1=float(d["trim"]["c1"]))
             elevator = None
@@ -185,11 +197,17 @@ class AeroModels:
             transition = None
             if d.get("transition") is not None:
                 k = tuple(float(v) for v in d["transition"]["k"])
-                if len(k) not in (4, 5, 6):
+                m_dd = d["transition"].get("transonic_mach")
+                if len(k) - 2 * (m_dd is not None) not in (4, 5, 6):
                     raise ValueError(
-                        "transition.k needs 4 numbers (5 with the sink term, 6 with the slow one)"
+                        "transition.k needs 4 numbers (5 with the sink term, 6 with the slow "
+                        "one; two more with transonic_mach)"
                     )
-                transition = TransitionFuelModel(k=k, n_fitted=int(d["transition"]["n_fitted"]))
+                transition = TransitionFuelModel(
+                    k=k,
+                    n_fitted=int(d["transition"]["n_fitted"]),
+                    transonic_mach=None if m_dd is None else float(m_dd),
+                )
             lateral = None
             if d.get("lateral") is not None:
                 lateral = (float(d["lateral"]["p_rads"]), float(d["lateral"]["r_rads"]))

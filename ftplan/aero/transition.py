@@ -14,6 +14,21 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
      [+ k_sink  W max(-hdot0, 0) / 1e6   ftplan profile: the sink to arrest when the next card
                                  is at the same Mach (|dM| <= 0.02), lb per 1e6 lb ft/s]
      [+ k_slow  [next card slower]   ftplan profile: lb per deceleration (needs the sink term)]
+     [+ k_trans W dE_t / 1e6         ftplan profile (issue 22): the kinetic energy gained above
+                                 the drag-divergence Mach M_dd, dE_t = a^2 (M1^2 - max(M0,
+                                 M_dd)^2)+ / (2 g), taken out of the k_gain term]
+     [+ k_exc  mdot_level x / 100    with it: at the same Mach, seconds of level flow per 100 ft
+                                 of altitude excursion x = |dh0 + hdot0 |hdot0| / g| (the
+                                 offset from the reference altitude once the vertical speed
+                                 is arrested at 0.5 g): the pilot flies back at the same Mach]
+
+The transonic term is flight mechanics: energy is gained at the specific excess power
+Ps = (T - D) V / W, so the fuel per unit energy is mdot / (W Ps); past M_dd the wave drag rises
+(C_D0 about doubles through M 1 on a fighter) and Ps falls, so each ft-lb gained there costs
+more than the subsonic ones the baseline's accelerations fit k_gain on. Without it the first
+transonic acceleration a sortie flies was predicted 30-45% low, and its residual, fitted into
+k_settle (the level flow at M 1.0 is the largest), then priced every later deceleration from
+M 1.0 at twice what it flew.
 
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
@@ -46,6 +61,8 @@ SINK_SAME_MACH = 0.02
 # transition with a tiny coasted climb and a large residual (M0.5 -> M1.0 after a 2 g card)
 # push k_coast from 4.5 to 40, and the next plan priced a coast off a 500 ft/s climb at 3,400 lb.
 TYPICAL_FEATURES = (100.0, 50.0, 1.0, 100.0, 2.0, 1.0)
+TYPICAL_TRANSONIC = 75.0  # 1e6 ft-lb: M0.9 -> 1.0 at 15,000 ft and 22,000 lb
+TYPICAL_EXCURSION = 2.0  # lb/s x 100 ft: 200 ft off at ~1 lb/s of level flow
 # The deceleration term: slowing down, the pilot's Mach loop takes the throttle to idle, and
 # the engine then spools back up to the target's level flow; on the stand-in that costs about
 # the same whatever the Mach (1.0 -> 0.8: 8.3 lb, 0.8 -> 0.6: 7.1, 0.6 -> 0.5: 5.9 on seeds
@@ -100,18 +117,26 @@ def features(
     level_flow_pps: np.ndarray,
     sink: bool = False,
     slow: bool = False,
+    transonic_mach: float | None = None,
 ) -> np.ndarray:
     """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
-    with the sink term, (n, 6) with the sink and the deceleration terms."""
+    with the sink term, (n, 6) with the sink and the deceleration terms; one more (last) with
+    the transonic term (transonic_mach = M_dd)."""
     m1 = np.atleast_1d(np.asarray(mach_to, float))
-    v1 = m1 * float(speed_of_sound_fps(alt_ft))
+    a = float(speed_of_sound_fps(alt_ft))
+    v1 = m1 * a
     e0 = start.alt_ft + start.vtrue_fps**2 / (2 * G0_FPS2)
     de = alt_ft + v1**2 / (2 * G0_FPS2) - e0
     coast = max(start.hdot_fps, 0.0) ** 2 / (2 * G0_FPS2)
     holds = m1 >= start.mach - 0.02
     w = start.weight_lb / 1e6
+    gain = np.maximum(de, 0.0)
+    if transonic_mach is not None:  # the part of the gain above M_dd, at most all of it
+        lo = max(start.mach, transonic_mach)
+        gain_t = np.minimum(a * a * np.maximum(m1 * m1 - lo * lo, 0.0) / (2 * G0_FPS2), gain)
+        gain = gain - gain_t
     cols = [
-        w * np.maximum(de, 0.0),
+        w * gain,
         w * np.where(holds, coast, 0.0),
         np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape),
         w * np.maximum(-de, 0.0),
@@ -121,6 +146,14 @@ def features(
         cols.append(w * np.where(same, max(-start.hdot_fps, 0.0), 0.0))
     if slow:
         cols.append((m1 < start.mach - SINK_SAME_MACH).astype(float))
+    if transonic_mach is not None:
+        cols.append(w * gain_t)
+        same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+        hd = start.hdot_fps
+        x = abs(start.alt_ft - alt_ft + hd * abs(hd) / G0_FPS2) / 100.0
+        cols.append(
+            np.where(same, x, 0.0) * np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
+        )
     return np.column_stack(cols)
 
 
@@ -131,6 +164,8 @@ class TransitionFuelModel:
 
     k: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     n_fitted: int = 0  # flown transitions behind k
+    # M_dd of the transonic term; not None also adds the excursion term (their k are the last two)
+    transonic_mach: float | None = None
 
     def fuel_lb(
         self,
@@ -140,16 +175,20 @@ class TransitionFuelModel:
         level_flow_pps: np.ndarray | float,
     ) -> np.ndarray:
         flow = np.asarray(level_flow_pps, float)
-        x = features(start, mach_to, alt_ft, flow, self.sink, self.slow)
+        x = features(start, mach_to, alt_ft, flow, self.sink, self.slow, self.transonic_mach)
         return x @ np.asarray(self.k, float)
 
     @property
+    def _n_base(self) -> int:  # coefficients before the transonic one
+        return len(self.k) - 2 * (self.transonic_mach is not None)
+
+    @property
     def sink(self) -> bool:
-        return len(self.k) > N_TERMS
+        return self._n_base > N_TERMS
 
     @property
     def slow(self) -> bool:
-        return len(self.k) == N_TERMS + 2
+        return self._n_base == N_TERMS + 2
 
     def fit(
         self,
@@ -167,13 +206,19 @@ class TransitionFuelModel:
         y = np.asarray(fuel_lb, float).ravel()
         ok = np.all(np.isfinite(x), axis=1) & np.isfinite(y) & (y >= 0)
         x, y = x[ok], y[ok]
-        aug = np.sqrt(prior_weight) * np.diag(TYPICAL_FEATURES[: p.size])
+        typical = TYPICAL_FEATURES[: self._n_base_for(p.size)]
+        if self.transonic_mach is not None:
+            typical = (*typical, TYPICAL_TRANSONIC, TYPICAL_EXCURSION)
+        aug = np.sqrt(prior_weight) * np.diag(typical)
         a = np.vstack([x, aug])
         b = np.concatenate([y, aug @ p])
         k, _ = nnls(a, b)
         self.k = tuple(float(v) for v in k)
         self.n_fitted = int(y.size)
         return self
+
+    def _n_base_for(self, n: int) -> int:
+        return n - 2 * (self.transonic_mach is not None)
 
 
 # ----------------------------------------------------------------- the paper's model (Sec. III)

@@ -279,7 +279,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         raise ConfigError(f"{file}: reward.fuel_scale: must be 'remaining' or 'median'")
     cm = s.cost_model
     for key, allowed in (
-        ("fuel_flow", ("paper", "power")),
+        ("fuel_flow", ("paper", "power", "drag")),
         ("transition", ("paper", "energy")),
         ("lift", ("paper", "mach_linear")),
         ("synthesis", ("paper", "climb")),
@@ -298,6 +298,11 @@ def _check_semantics(s: Settings, file: str) -> None:
         raise ConfigError(
             f"{file}: cost_model.transition_slow_prior: need null, or a number >= 0 with a "
             "transition_sink_prior"
+        )
+    tp = cm.transition_physics_prior
+    if tp is not None and (len(tp) != 2 or not min(tp) >= 0):
+        raise ConfigError(
+            f"{file}: cost_model.transition_physics_prior: need null or 2 numbers >= 0"
         )
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")

@@ -164,12 +164,17 @@ class CostModelSettings:
 
     fuel_flow: "paper" = ln mdot = b1 + b2 M + b3 h (App. A-2); "power" adds the specific excess
       power over speed Ps/V = hdot/V + Vdot/g and the load term n C_L = n^2 W / (qbar S)
-      (induced drag), with the engine's lag (engine_lag_s) between demand and flow.
+      (induced drag), with the engine's lag (engine_lag_s) between demand and flow; "drag" has
+      one load regressor, Ps/V + K n C_L (the thrust required per weight from the drag polar,
+      K = induced_drag_k = 1 / (pi e AR)), so the g dependence is physics, not a 2 g fit.
     transition: "paper" = k_accel / k_decel seconds of flow per knot (Sec. III); "energy" = a
       fit on the sortie's flown transitions of the energy height to gain, the climb coasted
       off after a pull-up, and the energy to shed (ftplan.transition); transition_sink_prior
       (not None) adds the sink to arrest before a same-Mach card, with that prior;
-      transition_slow_prior (not None, with the sink term) a constant per deceleration.
+      transition_slow_prior (not None, with the sink term) a constant per deceleration;
+      transition_physics_prior (not None, two numbers) prices the kinetic energy gained above
+      transition_transonic_mach apart from the rest (the drag rise), and the altitude
+      excursion before a same-Mach card, with those priors.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
@@ -184,11 +189,17 @@ class CostModelSettings:
     fuel_flow: str = "paper"
     engine_lag_s: float = field(default=0.0, metadata=value_range(0.0, 30.0))
     max_fuel_flow_pps: float | None = None
+    induced_drag_k: float = field(default=0.133, metadata=value_range(0.0, 1.0))
     transition: str = "paper"
     transition_prior: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     transition_prior_weight: float = field(default=1.0, metadata=value_range(0.0, None))
     transition_sink_prior: float | None = None
     transition_slow_prior: float | None = None
+    # not None: the priors of the transonic term (lb per 1e6 ft-lb of kinetic energy gained
+    # above transition_transonic_mach, the drag-divergence Mach) and the altitude-excursion term
+    # (s of level flow per 100 ft to fly back at the same Mach), fitted like the others
+    transition_physics_prior: tuple[float, ...] | None = None
+    transition_transonic_mach: float = field(default=0.9, metadata=value_range(0.3, 2.0))
     lift: str = "paper"
     synthesis: str = "paper"
     alpha_rate: str = "central"
