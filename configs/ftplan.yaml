@@ -124,8 +124,7 @@ greedy:
 cost_model:                        # how a card's cost and trajectory are predicted (issue 8)
   # flow follows the thrust required per weight, Ps/V + K n C_L with K from the drag polar (issue
   # 22; "power" fitted the load term on the 2 g baseline; paper: ln mdot = b1 + b2 M + b3 h/1e4)
-  fuel_flow: drag
-  induced_drag_k: 0.133            # K = 1 / (pi e AR), AR = 30 ft^2 / 300 ft^2 = 3.0, e = 0.8
+  fuel_flow: drag                   # K from the aircraft file (induced_drag_k)
   engine_lag_s: 2.0                # first-order lag of fuel flow behind the demand (paper: 0)
   max_fuel_flow_pps: 11.0          # cap of the power form at full afterburner (lb/s)
   transition: energy               # fitted on the flown transitions (paper: k s of flow per knot)

@@ -4,10 +4,14 @@ are hand computations of the physics, independent of the code's feature builders
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
-from ftplan.aero import AeroModels, FlightFeatures, FuelModel, LiftModel, TrimModel
+from ftplan.aero import AeroFitError, AeroModels, FlightFeatures, FuelModel, LiftModel, TrimModel
 from ftplan.aero.transition import AircraftState, TransitionFuelModel, features
 from ftplan.core.atmosphere import G0_FPS2, dynamic_pressure_psf, speed_of_sound_fps
 from ftplan.core.errors import ConfigError
@@ -134,3 +138,21 @@ def test_physics_prior_needs_two_non_negative_numbers() -> None:
     for bad in ([1.0], [1.0, -2.0]):
         with pytest.raises(ConfigError, match="transition_physics_prior"):
             load_settings(overrides={"cost_model": {"transition_physics_prior": bad}})
+
+
+def test_drag_form_takes_k_from_the_aircraft_and_refuses_without_it() -> None:
+    s = load_settings()
+    assert s.aircraft.induced_drag_k == pytest.approx(1 / (np.pi * 0.8 * 30.0**2 / 300.0), abs=1e-3)
+    t38 = yaml.safe_load((Path(__file__).parents[1] / "configs/aircraft/t38.yaml").read_text())
+    assert t38["induced_drag_k"] == pytest.approx(1 / (np.pi * 0.8 * 25.25**2 / 170.0), abs=1e-3)
+    bare = dataclasses.replace(s, aircraft=dataclasses.replace(s.aircraft, induced_drag_k=None))
+    t = np.arange(40) * 0.2
+    frame = {k: np.full(t.size, v) for k, v in {
+        "mach": 0.7, "qbar_psf": 400.0, "alpha_rad": 0.05, "de_rad": -0.02, "nz_g": 1.0,
+        "alt_ft": 15000.0, "fuel_flow_pps": 1.0, "fuel_lb": 4000.0, "vtrue_fps": 730.0,
+        "q_rads": 0.0, "p_rads": 0.0, "r_rads": 0.0}.items()}  # fmt: skip
+    frame["time_s"] = t
+    frame["nz_g"] = 1.0 + np.sin(t / 3) ** 2  # a pull to 2 g: the lift fit needs alpha to vary
+    frame["alpha_rad"] = 0.02 + 0.04 * frame["nz_g"]
+    with pytest.raises(AeroFitError, match="induced_drag_k"):
+        AeroModels.fit_from_baseline([frame], bare)

@@ -12,6 +12,7 @@ load_limits_g:              # structural limits shown on the card's profile
   max: 9.0
   min: -3.0
 stabilator_limit_rad: 0.436
+induced_drag_k: 0.133       # 1 / (pi e AR): AR = 30^2 / 300 = 3.0, Oswald e = 0.8 (the drag fuel-flow form)
 # Fixed physical ranges mapped to [0, 1] for the GP inputs (gp.scaling: envelope), so that a
 # channel the baseline barely excites (rho, P, R) is not blown up by its tiny data span and
 # the scaling does not move as data arrive. Covers the action space (M 0.5-1.0 at 15,000 ft,

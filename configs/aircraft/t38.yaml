@@ -4,6 +4,7 @@
 name: T-38A
 wing_area_ft2: 170.0
 mean_chord_ft: 7.79
+induced_drag_k: 0.106         # 1 / (pi e AR): AR = 25.25^2 / 170 = 3.75, Oswald e = 0.8 (the drag fuel-flow form)
 zero_fuel_weight_lb: 8750.0   # operating weight; weight = this + fuel on board (left + right)
 inertia_slug_ft2:             # zero-fuel values; the fuel's part is added per sample:
   ixx: 1553.6

@@ -95,7 +95,11 @@ class AeroModels:
                 FlightFeatures.from_columns(fr, ac.zero_fuel_weight_lb, ac.wing_area_ft2)
                 for fr in frames
             ]
-            k = cm.induced_drag_k if cm.fuel_flow == "drag" else None
+            k = ac.induced_drag_k if cm.fuel_flow == "drag" else None
+            if cm.fuel_flow == "drag" and k is None:
+                raise AeroFitError(
+                    f"cost_model.fuel_flow: drag needs the aircraft's induced_drag_k ({ac.name})"
+                )
             fuel = FuelModel(lag_s=cm.engine_lag_s, max_flow_pps=cm.max_fuel_flow_pps, induced_k=k)
             fuel = fuel.fit_power(feats)
         else:

@@ -114,3 +114,6 @@ class Aircraft:
     envelope: Envelope | None = None
     # the pitch control law, for predicting which cards the stick cannot fly (None: unknown)
     pitch_authority: PitchAuthority | None = None
+    # K of the drag polar C_D = C_D0 + K C_L^2, 1 / (pi e AR): the load term of the "drag"
+    # fuel-flow form (cost_model.fuel_flow; None: unknown, that form refuses to fit)
+    induced_drag_k: float | None = field(default=None, metadata=value_range(0.0, 1.0, open_lo=True))

@@ -166,7 +166,7 @@ class CostModelSettings:
       power over speed Ps/V = hdot/V + Vdot/g and the load term n C_L = n^2 W / (qbar S)
       (induced drag), with the engine's lag (engine_lag_s) between demand and flow; "drag" has
       one load regressor, Ps/V + K n C_L (the thrust required per weight from the drag polar,
-      K = induced_drag_k = 1 / (pi e AR)), so the g dependence is physics, not a 2 g fit.
+      K = aircraft.induced_drag_k = 1 / (pi e AR)), so the g dependence is physics, not a 2 g fit.
     transition: "paper" = k_accel / k_decel seconds of flow per knot (Sec. III); "energy" = a
       fit on the sortie's flown transitions of the energy height to gain, the climb coasted
       off after a pull-up, and the energy to shed (ftplan.transition); transition_sink_prior
@@ -189,7 +189,6 @@ class CostModelSettings:
     fuel_flow: str = "paper"
     engine_lag_s: float = field(default=0.0, metadata=value_range(0.0, 30.0))
     max_fuel_flow_pps: float | None = None
-    induced_drag_k: float = field(default=0.133, metadata=value_range(0.0, 1.0))
     transition: str = "paper"
     transition_prior: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     transition_prior_weight: float = field(default=1.0, metadata=value_range(0.0, None))
