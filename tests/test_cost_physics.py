@@ -90,14 +90,15 @@ def test_transonic_term_is_the_kinetic_energy_gained_above_m_dd() -> None:
 
 def test_excursion_term_counts_altitude_off_reference_at_the_same_mach() -> None:
     a = float(speed_of_sound_fps(15000.0))
-    # 300 ft high, level: 300 ft to fly back; 120 ft low sinking at 60 ft/s: 120 + 60^2/g more
+    # 300 ft high: 3 x 100 ft to fly back; 120 ft low: 1.2 (its 60 ft/s sink is the sink term's)
     high = AircraftState(mach=0.6, alt_ft=15300.0, vtrue_fps=0.6 * a, hdot_fps=0.0, weight_lb=W)
     low = AircraftState(mach=0.6, alt_ft=14880.0, vtrue_fps=0.6 * a, hdot_fps=-60.0, weight_lb=W)
     flow = np.array([0.9, 0.9])
     xh = features(high, np.array([0.6, 0.8]), 15000.0, flow, True, True, 0.9)
     xl = features(low, np.array([0.6, 0.8]), 15000.0, flow, True, True, 0.9)
     np.testing.assert_allclose(xh[:, 7], [0.9 * 3.0, 0.0])
-    np.testing.assert_allclose(xl[:, 7], [0.9 * (120.0 + 3600.0 / G0_FPS2) / 100.0, 0.0])
+    np.testing.assert_allclose(xl[:, 7], [0.9 * 1.2, 0.0])
+    np.testing.assert_allclose(xl[:, 4], [W * 60.0 / 1e6, 0.0])
 
 
 def test_transition_fit_recovers_a_synthetic_transonic_coefficient() -> None:

@@ -17,10 +17,10 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
      [+ k_trans W dE_t / 1e6         ftplan profile (issue 22): the kinetic energy gained above
                                  the drag-divergence Mach M_dd, dE_t = a^2 (M1^2 - max(M0,
                                  M_dd)^2)+ / (2 g), taken out of the k_gain term]
-     [+ k_exc  mdot_level x / 100    with it: at the same Mach, seconds of level flow per 100 ft
-                                 of altitude excursion x = |dh0 + hdot0 |hdot0| / g| (the
-                                 offset from the reference altitude once the vertical speed
-                                 is arrested at 0.5 g): the pilot flies back at the same Mach]
+     [+ k_exc  mdot_level |dh0| / 100   with it: at the same Mach, seconds of level flow per
+                                 100 ft off the reference altitude at the card's end: the pilot
+                                 flies back at the same Mach (the vertical speed is priced by
+                                 the sink and coast terms)]
 
 The transonic term is flight mechanics: energy is gained at the specific excess power
 Ps = (T - D) V / W, so the fuel per unit energy is mdot / (W Ps); past M_dd the wave drag rises
@@ -149,8 +149,7 @@ def features(
     if transonic_mach is not None:
         cols.append(w * gain_t)
         same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
-        hd = start.hdot_fps
-        x = abs(start.alt_ft - alt_ft + hd * abs(hd) / G0_FPS2) / 100.0
+        x = abs(start.alt_ft - alt_ft) / 100.0  # the sink is the sink term's, a climb the coast's
         cols.append(
             np.where(same, x, 0.0) * np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
         )
