@@ -22,17 +22,17 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
                                  flies back at the same Mach (the vertical speed is priced by
                                  the sink and coast terms)]
 
-The transonic term is flight mechanics: energy is gained at the specific excess power
-Ps = (T - D) V / W, so the fuel per unit energy is mdot / (W Ps); past M_dd the wave drag rises
-(C_D0 about doubles through M 1 on a fighter) and Ps falls, so each ft-lb gained there costs
-more than the subsonic ones the baseline's accelerations fit k_gain on. Without it the first
-transonic acceleration a sortie flies was predicted 30-45% low, and its residual, fitted into
-k_settle (the level flow at M 1.0 is the largest), then priced every later deceleration from
-M 1.0 at twice what it flew.
-
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
 two baseline transitions already give a usable model. Energy height E = h + V^2 / (2 g).
+
+The transonic term is flight mechanics: energy is gained at the specific excess power
+Ps = (T - D) V / W, so the fuel per unit energy is mdot / (W Ps); past M_dd the wave drag rises
+(the stand-in's level flow, ~ drag, goes from ~1.15 lb/s at M0.9 to ~2.15 at M1.0) and Ps falls,
+so each ft-lb gained there costs more than the subsonic ones the baseline's accelerations fit
+k_gain on. Without it the first transonic acceleration of a sortie was predicted 20-45% low,
+and its residual, fitted into k_settle (the level flow at M1.0 is the largest), then priced
+the decelerations from M1.0 at 1.4-2x what they flew (docs/cost-transfer.md).
 """
 
 from __future__ import annotations
@@ -120,8 +120,8 @@ def features(
     transonic_mach: float | None = None,
 ) -> np.ndarray:
     """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
-    with the sink term, (n, 6) with the sink and the deceleration terms; one more (last) with
-    the transonic term (transonic_mach = M_dd)."""
+    with the sink term, (n, 6) with the sink and the deceleration terms; two more (last) with
+    transonic_mach = M_dd: the transonic and the same-Mach excursion terms."""
     m1 = np.atleast_1d(np.asarray(mach_to, float))
     a = float(speed_of_sound_fps(alt_ft))
     v1 = m1 * a
