@@ -57,16 +57,33 @@ class _Node:
     budget_lb: float | None = None  # fuel budget left at this node (None: no limit)
     eligible: np.ndarray = field(default=None)  # type: ignore[assignment]
     visits: int = 0
-    n_a: np.ndarray = field(default=None)  # type: ignore[assignment]
-    q_a: np.ndarray = field(default=None)  # type: ignore[assignment]
+    # N(s, a) and Q(s, a) in `eligible`'s order: the widened prefix of a node is then a view,
+    # not a gather, in the ~12,000 selections of a plan (n_a, q_a: by action index)
+    n_e: np.ndarray = field(default=None)  # type: ignore[assignment]
+    q_e: np.ndarray = field(default=None)  # type: ignore[assignment]
+    tried: int = 0  # distinct eligible actions taken so far (always a prefix's members)
     children: dict[int, _Node] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        a = self.reward.size
-        self.n_a = np.zeros(a, dtype=np.int64)
-        self.q_a = np.zeros(a)
         # affordable actions; in descending one-step reward when widening takes a prefix
-        self.eligible = np.flatnonzero(np.isfinite(self.reward))
+        self.set_eligible(np.flatnonzero(np.isfinite(self.reward)))
+
+    def set_eligible(self, eligible: np.ndarray) -> None:
+        self.eligible = eligible
+        self.n_e = np.zeros(eligible.size, dtype=np.int64)
+        self.q_e = np.zeros(eligible.size)
+
+    @property
+    def n_a(self) -> np.ndarray:
+        out = np.zeros(self.reward.size, dtype=np.int64)
+        out[self.eligible] = self.n_e
+        return out
+
+    @property
+    def q_a(self) -> np.ndarray:
+        out = np.zeros(self.reward.size)
+        out[self.eligible] = self.q_e
+        return out
 
 
 @dataclass
@@ -98,7 +115,7 @@ class MCTSPlanner(Planner):
         node = _Node(var, fuel, mach, terms["total"], terms["fuel_lb"], budget_lb)
         if self.policy.widening_alpha > 0:
             r = node.reward[node.eligible]
-            node.eligible = node.eligible[np.argsort(-r, kind="stable")]
+            node.set_eligible(node.eligible[np.argsort(-r, kind="stable")])
         return node
 
     def budget(self, n_candidates: int) -> int:
@@ -119,23 +136,23 @@ class MCTSPlanner(Planner):
             self._simulate(problem, root, 0, rng)
             if k % PROGRESS_EVERY == 0 or k == total:
                 report_progress(progress, k, total)
-        visited = root.n_a > 0
-        q = np.where(visited, root.q_a, -np.inf)
+        n_a, q_a = root.n_a, root.q_a
+        q = np.where(n_a > 0, q_a, -np.inf)
         choice = int(np.argmax(q))  # highest Q; ties -> lowest index
-        return SearchOutcome(root.n_a.copy(), root.q_a.copy(), total, choice, root)
+        return SearchOutcome(n_a, q_a, total, choice, root)
 
     def _select(self, node: _Node, rng: np.random.Generator) -> int:
+        """The position in node.eligible of the action UCB1 takes (untried ones first)."""
         m = self.policy
-        allowed = node.eligible
+        k = node.eligible.size
         if m.widening_alpha > 0:
-            k = math.ceil(m.widening_c * (node.visits + 1) ** m.widening_alpha)
-            allowed = allowed[: max(1, k)]
-        n = node.n_a[allowed]
-        untried = allowed[n == 0]
-        if untried.size:  # rng.choice(untried)'s draw, without its ~15 us of overhead per call
+            k = min(k, max(1, math.ceil(m.widening_c * (node.visits + 1) ** m.widening_alpha)))
+        n = node.n_e[:k]
+        if node.tried < k:  # rng.choice among the untried, in eligible order, as before
+            untried = np.flatnonzero(n == 0)
             return int(untried[rng.integers(0, untried.size)])
-        ucb = node.q_a[allowed] + m.exploration * np.sqrt(np.log(node.visits) / n)
-        return int(allowed[np.argmax(ucb)])
+        ucb = node.q_e[:k] + m.exploration * np.sqrt(np.log(node.visits) / n)
+        return int(np.argmax(ucb))
 
     def _simulate(
         self, problem: SearchProblem, node: _Node, depth: int, rng: np.random.Generator
@@ -145,7 +162,8 @@ class MCTSPlanner(Planner):
             return m.leaf_value
         if node.eligible.size == 0:
             return 0.0  # nothing affordable: the sortie ends here
-        a = self._select(node, rng)
+        j = self._select(node, rng)
+        a = int(node.eligible[j])
         ret = float(node.reward[a])
         if depth + 1 < m.depth:
             child = node.children.get(a)
@@ -159,8 +177,10 @@ class MCTSPlanner(Planner):
         else:
             ret += m.discount * m.leaf_value
         node.visits += 1
-        node.n_a[a] += 1
-        node.q_a[a] += (ret - node.q_a[a]) / node.n_a[a]
+        if node.n_e[j] == 0:
+            node.tried += 1
+        node.n_e[j] += 1
+        node.q_e[j] += (ret - node.q_e[j]) / node.n_e[j]
         return ret
 
     def choose(
