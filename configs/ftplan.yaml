@@ -121,6 +121,14 @@ greedy:
   # "reward": one-step MCTS reward; paper: "jacq", argmax J_acq (facts.md section 1)
   objective: reward
 
+program:                           # a program's sortie with a spec (issue 24; none in the paper)
+  # plan toward what keeps the spec open: J_acq over the excess of the posterior variance above
+  # the spec's level at the Cm grid and the derivative bands (cycle/spec_targets.py); a sortie
+  # without a spec plans on the grid's wIVR whatever this says
+  spec_directed: true
+  derivatives: true                # the bands as targets (false: as weights on the Cm grid)
+  reward: per_lb                   # toward the spec per lb; "additive": the sortie's reward
+
 cost_model:                        # how a card's cost and trajectory are predicted (issue 8)
   fuel_flow: power                 # flow follows thrust demand (paper: ln mdot = b1 + b2 M + b3 h/1e4)
   engine_lag_s: 2.0                # first-order lag of fuel flow behind the demand (paper: 0)

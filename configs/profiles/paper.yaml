@@ -33,6 +33,8 @@ reward:                            # Sec. III, IV-D
   fuel_scale: remaining            # fuel left in the tank
 greedy:
   objective: jacq                  # argmax J_acq, the paper's greedy-wIVR
+program:
+  spec_directed: false             # the paper plans one sortie, on the grid's wIVR
 cost_model:                        # Appendix A and Sec. III-IV
   fuel_flow: paper                 # ln mdot = b1 + b2 M + b3 h/1e4 (App. A-2)
   engine_lag_s: 0.0

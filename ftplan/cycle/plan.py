@@ -15,6 +15,7 @@ from ftplan.aero import AeroModels
 from ftplan.core.errors import SortieError
 from ftplan.cycle.budget import FuelBudgetState, end_by_budget, fuel_budget_state
 from ftplan.cycle.cost import transition_costs
+from ftplan.cycle.spec_targets import sortie_targets
 from ftplan.cycle.stop import end_by_spec
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.profile import action_space, commanded_g, duration_s
@@ -125,6 +126,7 @@ class Chosen:
     fuel_lb: float  # transition + maneuver
     rationale: Rationale
     wall_s: float
+    spec_directed: bool = False  # J_acq on the spec's targets, not the grid's U (no dU)
 
 
 def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
@@ -201,6 +203,7 @@ def choose(
     settings, state = sortie.settings, inputs.state
     planner = make_planner(sortie.policy, settings, seed=sortie.seed * 1000 + inputs.index)
     t0 = time.perf_counter()
+    targets = None if sortie.policy == "fixed" else sortie_targets(sortie, state)
     result = planner.plan(
         state.belief,
         state.grid,
@@ -215,6 +218,7 @@ def choose(
         progress,
         transitions=inputs.costs,
         pruned=pruned,
+        targets=targets,
     )
     wall = time.perf_counter() - t0
     m = result.maneuver
@@ -223,9 +227,8 @@ def choose(
     )
     if result.index is not None:
         c = inputs.cands[result.index]
-        return Chosen(
-            c, result.index, c.base_fuel_lb + float(inputs.trans[result.index]), why, wall
-        )
+        fuel = c.base_fuel_lb + float(inputs.trans[result.index])
+        return Chosen(c, result.index, fuel, why, wall, targets is not None)
     # a card outside the action space (the fixed card's M0.5 / 4 g when pruned from it)
     chosen = synthesize(m, state.models, settings, inputs.weight_lb)
     alone = transition_costs(sortie, state.models, [chosen], inputs.weight_lb)
@@ -259,7 +262,7 @@ def record(
     settings, state = sortie.settings, inputs.state
     m = chosen.candidate.maneuver
     du = None
-    if chosen.index is not None:
+    if chosen.index is not None and not chosen.spec_directed:
         jacq = next(c.j_acq for c in chosen.rationale.candidates if c.id == m.id)
         du = float(jacq) / state.U0
     plan_record = PlanRecord(

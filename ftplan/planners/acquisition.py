@@ -143,18 +143,26 @@ def variance_reductions(
 
 
 def wivr(
-    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+    belief: GPBelief,
+    trajectories: list[np.ndarray],
+    grid: np.ndarray,
+    combine: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass."""
+    """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass; with
+    `combine` (T, N_eval) the same for the linear functionals C f(grid) (a program's targets,
+    candidate_states.reductions)."""
     with one_blas_thread():
-        return _wivr(belief, trajectories, grid)
+        return _wivr(belief, trajectories, grid, combine)
 
 
 def _wivr(
-    belief: GPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+    belief: GPBelief,
+    trajectories: list[np.ndarray],
+    grid: np.ndarray,
+    combine: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     if getattr(belief, "kind", "exact") == "sparse":  # the SGPR belief (issue 23)
-        return sparse_wivr(belief, trajectories, grid)
+        return sparse_wivr(belief, trajectories, grid, combine)
     kern = belief.kernel
     chol = belief.cholesky
     zt = belief.train_scaled
@@ -162,6 +170,8 @@ def _wivr(
     n_eval = zg.shape[0]
 
     if not trajectories:
+        if combine is not None:
+            raise ValueError("functional targets are planned over candidates")
         w = sla.solve_triangular(chol, kern(zt, zg), lower=True, check_finite=False)
         return np.zeros((0, n_eval)), np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0)
 
@@ -170,4 +180,4 @@ def _wivr(
     # [W V] = L^-1 K(X, [G U]): the one O(n^2 (N_eval + |U|)) step, a single triangular solve
     # (R&W Alg. 2.1 step 5); W is the grid's share, reused for every candidate.
     wv = lower_solve(chol, kern(zt, np.vstack([zg, zu])))
-    return reductions(kern, zg, zu, groups, wv, belief.noise_variance, belief.jitter)
+    return reductions(kern, zg, zu, groups, wv, belief.noise_variance, belief.jitter, combine)

@@ -34,6 +34,7 @@ from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.acquisition import j_acq, weighted_uncertainty, wivr
 from ftplan.planners.rationale import CandidateScore, PlanningState, Pruned, Rationale
+from ftplan.planners.targets import Targets
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -94,7 +95,9 @@ class SearchProblem:
         settings: SearchSettings,
         transitions: TransitionCosts | None = None,
         pruned: Mapping[int, str] | None = None,
+        per_lb: bool = False,
     ) -> None:
+        self.per_lb = per_lb
         self.dvar = np.asarray(dvar, float)
         self.var_root = np.asarray(var_root, float)
         self.weights = np.asarray(weights, float)
@@ -122,6 +125,8 @@ class SearchProblem:
         self._kt_per_mach = kt_per_mach(settings.reference_altitude_ft)
         self.jacq_root = self.j_acq(self.var_root)
         med = float(np.median(self.jacq_root[kept])) if kept.any() else 0.0
+        if per_lb and kept.any():  # toward a spec most cards may credit nothing: the median
+            med = float(self.jacq_root[kept].max())  # is no scale there, the best card is
         # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
         self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
         fmed = float(np.median(self.base_fuel[kept])) if kept.any() else 0.0
@@ -137,8 +142,15 @@ class SearchProblem:
         settings: SearchSettings,
         transitions: TransitionCosts | None = None,
         pruned: Mapping[int, str] | None = None,
+        targets: Targets | None = None,
     ) -> SearchProblem:
-        dvar, var = wivr(belief, [c.states for c in candidates], grid)
+        trajectories = [c.states for c in candidates]
+        if targets is None:
+            dvar, var = wivr(belief, trajectories, grid)
+        else:
+            dvar, var = wivr(belief, trajectories, targets.points, targets.combine)
+            var = np.maximum(var - targets.level_var, 0.0)  # the excess is the state
+            weights = targets.weights
         return cls(
             dvar,
             var,
@@ -149,6 +161,7 @@ class SearchProblem:
             settings,
             transitions,
             pruned,
+            per_lb=targets is not None and targets.per_lb,
         )
 
     @property
@@ -212,7 +225,12 @@ class SearchProblem:
             j_fuel = fuel_cost / np.maximum(np.asarray(fuel_lb, float), MIN_FUEL_LB)[:, None]
         j_trans = np.abs(self.action_mach[None, :] - mach) / (r.mach_max - r.mach_min)
         acq_norm = acq / self.jacq_median
-        total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
+        if self.per_lb:
+            # a program: information toward the spec per lb (per median card's lb), the greedy
+            # rate of fuel-to-spec; the transition is in the cost: getting to an open Mach
+            total = acq_norm / (fuel_cost / self.fuel_median) - r.lambda_trans * j_trans
+        else:
+            total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
         if budget_lb is not None:
             total = np.where(fuel_cost <= np.asarray(budget_lb, float)[:, None], total, -np.inf)
         if self.feasible is not None:  # the aircraft cannot fly it: like over the budget
@@ -272,13 +290,14 @@ class Planner(ABC):
         progress: ProgressFn | None = None,
         transitions: TransitionCosts | None = None,
         pruned: Mapping[int, str] | None = None,
+        targets: Targets | None = None,
     ) -> PlanResult:
         """`pruned`: candidate index -> why the aircraft cannot fly it (never chosen, except by
-        the fixed card, whose rationale then warns)."""
+        the fixed card, whose rationale then warns). `targets`: a program's spec targets."""
         t0 = time.perf_counter()
         report_progress(progress, 0, self.budget(len(candidates)))  # wIVR runs first
         problem = SearchProblem.from_belief(
-            belief, grid, weights, candidates, self.search_settings, transitions, pruned
+            belief, grid, weights, candidates, self.search_settings, transitions, pruned, targets
         )
         t_acq = time.perf_counter() - t0
         result = self.choose(problem, state, candidates, progress)

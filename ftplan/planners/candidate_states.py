@@ -101,15 +101,26 @@ def reductions(
     wv: np.ndarray,
     noise: float,
     jitter: tuple[float, ...],
+    combine: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(dvar (A, N_eval), variance at the grid) when the posterior covariance of [G U] is
-    K - wv^T wv: the exact GP's wv = L^-1 K(X, [G U]), the sparse one's w = L_R^T phi."""
+    K - wv^T wv: the exact GP's wv = L^-1 K(X, [G U]), the sparse one's w = L_R^T phi.
+
+    `combine` (T, N_eval): the targets are the linear functionals C f(G) instead of the grid
+    values (a program's derivative bands, cycle/spec_targets.py); everything above is linear
+    in the grid's columns, so C applies to W and K(U, G), and the prior variance of C f(G) is
+    diag(C K(G, G) C^T). Returns (dvar (A, T), variance of the T functionals)."""
     n_eval, u = zg.shape[0], zu.shape[0]
     w, v = wv[:, :n_eval], wv[:, n_eval:]
-    var_g = np.maximum(kern.diag(zg) - np.einsum("ij,ij->j", w, w), 0.0)
+    if combine is None:
+        prior, ct = kern.diag(zg), kern(zu, zg)
+    else:
+        w = w @ combine.T
+        prior = np.einsum("ij,jk,ik->i", combine, kern(zg), combine)
+        ct = kern(zu, zg) @ combine.T
+    var_g = np.maximum(prior - np.einsum("ij,ij->j", w, w), 0.0)
     # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
     # are states, so a candidate's block is a contiguous row gather.
-    ct = kern(zu, zg)
     ct -= v.T @ w
     # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
     # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
@@ -119,7 +130,7 @@ def reductions(
         s_all = kern(zu)
         s_all -= v.T @ v
 
-    dvar = np.empty((len(groups), n_eval))
+    dvar = np.empty((len(groups), var_g.size))
     for a, (idx, counts) in enumerate(groups):
         dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, jitter)
     np.clip(dvar, 0.0, var_g, out=dvar)

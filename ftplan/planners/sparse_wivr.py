@@ -35,12 +35,18 @@ if TYPE_CHECKING:
 
 
 def sparse_wivr(
-    belief: SparseGPBelief, trajectories: list[np.ndarray], grid: np.ndarray
+    belief: SparseGPBelief,
+    trajectories: list[np.ndarray],
+    grid: np.ndarray,
+    combine: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(dvar (A, N_eval), current latent variance at the grid (N_eval,))."""
+    """(dvar (A, N_eval), current latent variance at the grid (N_eval,)); with `combine`
+    (T, N_eval) of the functionals C f(grid) instead (candidate_states.reductions)."""
     zg = belief.scaled(grid)
     n_eval = zg.shape[0]
     if not trajectories:
+        if combine is not None:
+            raise ValueError("functional targets are planned over candidates")
         return np.zeros((0, n_eval)), belief.latent_variance(grid)
     zu, groups = candidate_union(belief, trajectories)
     kern = belief.kernel
@@ -51,4 +57,4 @@ def sparse_wivr(
     # L^T phi in phi's memory: from the right on phi^T (its bytes in Fortran order), as
     # lower_solve does; from the left LAPACK would copy phi first
     w = blas.dtrmm(1.0, belief.reduction_factor(), w.T, side=1, lower=1, overwrite_b=1).T
-    return reductions(kern, zg, zu, groups, w, belief.noise_variance, belief.jitter)
+    return reductions(kern, zg, zu, groups, w, belief.noise_variance, belief.jitter, combine)

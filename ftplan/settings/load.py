@@ -301,6 +301,8 @@ def _check_semantics(s: Settings, file: str) -> None:
         )
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")
+    if s.program.reward not in ("per_lb", "additive"):
+        raise ConfigError(f"{file}: program.reward: must be 'per_lb' or 'additive'")
     w = s.evaluation_grid.weights
     if isinstance(w, str) and w not in ("uniform", "reachable"):
         raise ConfigError(

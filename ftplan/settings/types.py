@@ -268,6 +268,20 @@ class GreedySettings:
 
 
 @dataclass(frozen=True)
+class ProgramPlanning:
+    """ftplan: how a program's sortie plans when it has a spec (cycle/spec_targets.py). Off,
+    or in a sortie without a spec, the planner sees the wIVR of the sortie alone."""
+
+    # the acquisition's targets are what keeps the spec open: the excess of the posterior
+    # variance over the spec's level at the Cm grid points and at the derivative functionals
+    spec_directed: bool = False
+    derivatives: bool = True  # the derivative bands as targets (false: the Cm level only)
+    # "per_lb": information toward the spec per lb of the card; "additive": the sortie's
+    # J_acq / J~ - lambda_fuel J_fuel - lambda_trans J_trans
+    reward: str = "per_lb"
+
+
+@dataclass(frozen=True)
 class MeanCoefficients:
     aircraft: str
     theta: dict[str, float]
@@ -299,6 +313,7 @@ class Settings:
     fuel_budget: FuelBudget = FuelBudget()
     cost_model: CostModelSettings = field(default_factory=CostModelSettings)
     feasibility: FeasibilitySettings = FeasibilitySettings()
+    program: ProgramPlanning = ProgramPlanning()
     source: str = ""  # path of the file these settings came from
     notes: tuple[str, ...] = ()  # what loading ignored (retired keys of older snapshots)
 

@@ -1,0 +1,37 @@
+"""What a program's sortie plans toward (issue 24): the acquisition's targets when the sortie
+belongs to a program with a spec, in place of the sortie's weighted Cm grid.
+
+A target t is a linear functional c_t^T f(P) of the latent Cm over a set of states P: a grid
+point (c_t = e_i) or a derivative along the 1 g trim line (a central difference of two states,
+exact for the Matern-5/2 kernel up to O(h^2)). Its state in the search is not its posterior
+variance but the excess over the spec's level, e_t = (var_t - tau_t)^+ with tau_t = (band/2)^2:
+the in-tree cap min(dvar_{a,t}, e_t) of J_acq (Sec. III) then credits a card only with the
+variance it removes above the spec, so a met target contributes nothing and an open one at most
+what closes it. Built by cycle/spec_targets.py; SearchProblem.from_belief consumes it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Targets:
+    points: np.ndarray  # (P, 8) states in physical units
+    combine: np.ndarray  # (T, P): row t is c_t
+    level_var: np.ndarray  # (T,) tau_t, the variance at the spec's level
+    weights: np.ndarray  # (T,) w_t of J_acq = sum_t w_t min(dvar_t, e_t)
+    labels: tuple[str, ...]  # one per target (e.g. "cm M0.50 a-2 q0", "cm_alpha M1.00")
+    per_lb: bool = True  # reward: information toward the spec per lb (else the sortie's form)
+
+    def __post_init__(self) -> None:
+        t = self.combine.shape[0]
+        if self.combine.shape != (t, self.points.shape[0]):
+            raise ValueError("combine must be (targets, points)")
+        for name in ("level_var", "weights"):
+            if getattr(self, name).shape != (t,):
+                raise ValueError(f"{name} must have one entry per target ({t})")
+        if len(self.labels) != t:
+            raise ValueError(f"labels must have one entry per target ({t})")
