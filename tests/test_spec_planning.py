@@ -145,3 +145,27 @@ def test_a_sortie_without_a_spec_plans_on_the_grid(tmp_path):
     assert t is not None and t.per_lb
     sortie.settings = dataclasses.replace(sortie.settings, program=ProgramPlanning(False))
     assert sortie_targets(sortie, state) is None  # the setting off: the grid's wIVR
+
+
+def test_per_lb_greedy_flies_the_best_rate_and_the_sum_is_dinkelbachs(ftplan_settings):
+    """Fuel priced at the root's best rate mu: at depth 1 the best-ratio card scores 0 and every
+    other one below, so greedy takes argmax J / f (computed here by hand)."""
+    from ftplan.planners.greedy import GreedyPlanner
+    from ftplan.planners.rationale import PlanningState
+
+    rng = np.random.default_rng(2)
+    a, n = 12, 30
+    dvar = rng.random((a, n)) * 1e-4
+    var = np.full(n, 2e-4)
+    fuel = 10.0 + 200.0 * rng.random(a)
+    r = dataclasses.replace(ftplan_settings.reward, lambda_trans=0.0)
+    search = SearchSettings(r, 15000.0)
+    w = np.full(n, 1.0 / n)
+    p = SearchProblem(dvar, var, w, fuel, np.full(a, 0.8), np.ones(a), search, per_lb=True)
+    jacq = np.minimum(dvar, var) @ w
+    ratio = jacq / fuel
+    assert np.isclose(p.fuel_price, ratio.max() * np.median(fuel) / jacq.max())
+    total = p.reward_terms(var, 4000.0, 0.8)["total"]
+    assert np.isclose(total.max(), 0.0, atol=1e-12) and np.argmax(total) == np.argmax(ratio)
+    planner = GreedyPlanner(search, ftplan_settings.greedy)
+    assert np.argmax(planner.score(p, PlanningState(0.8, 4000.0, 0))) == np.argmax(ratio)

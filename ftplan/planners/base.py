@@ -34,7 +34,7 @@ from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.acquisition import j_acq, weighted_uncertainty, wivr
 from ftplan.planners.rationale import CandidateScore, PlanningState, Pruned, Rationale
-from ftplan.planners.targets import Targets
+from ftplan.planners.targets import Targets, fuel_price
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -125,12 +125,13 @@ class SearchProblem:
         self._kt_per_mach = kt_per_mach(settings.reference_altitude_ft)
         self.jacq_root = self.j_acq(self.var_root)
         med = float(np.median(self.jacq_root[kept])) if kept.any() else 0.0
-        if per_lb and kept.any():  # toward a spec most cards may credit nothing: the median
-            med = float(self.jacq_root[kept].max())  # is no scale there, the best card is
+        if per_lb and kept.any():  # toward a spec most cards credit nothing: the best is J~
+            med = float(self.jacq_root[kept].max())
         # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
         self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
         fmed = float(np.median(self.base_fuel[kept])) if kept.any() else 0.0
         self.fuel_median = fmed if fmed > 0 else 1.0  # J_fuel's scale with fuel_scale: median
+        self.fuel_price = 0.0 if not per_lb else fuel_price(self, kept)  # a program's
 
     @classmethod
     def from_belief(
@@ -226,9 +227,9 @@ class SearchProblem:
         j_trans = np.abs(self.action_mach[None, :] - mach) / (r.mach_max - r.mach_min)
         acq_norm = acq / self.jacq_median
         if self.per_lb:
-            # a program: information toward the spec per lb (per median card's lb), the greedy
-            # rate of fuel-to-spec; the transition is in the cost: getting to an open Mach
-            total = acq_norm / (fuel_cost / self.fuel_median) - r.lambda_trans * j_trans
+            # a program: fuel priced at the best rate of information per lb now (_rate)
+            total = acq_norm - self.fuel_price * fuel_cost / self.fuel_median
+            total -= r.lambda_trans * j_trans
         else:
             total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
         if budget_lb is not None:

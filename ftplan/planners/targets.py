@@ -13,8 +13,12 @@ what closes it. Built by cycle/spec_targets.py; SearchProblem.from_belief consum
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ftplan.planners.base import SearchProblem
 
 
 @dataclass(frozen=True)
@@ -35,3 +39,22 @@ class Targets:
                 raise ValueError(f"{name} must have one entry per target ({t})")
         if len(self.labels) != t:
             raise ValueError(f"labels must have one entry per target ({t})")
+
+
+def fuel_price(problem: SearchProblem, kept: np.ndarray) -> float:
+    """mu = max_a (J_acq(a) / J~) / (f(a) / f~) over the kept (flyable) cards: the best
+    information toward the spec per lb at the root, the transition from here in f(a).
+
+    Toward a spec what counts is the ratio sum J / sum f along the program, and a ratio does not
+    add along a search path (a sum of per-card ratios let lookahead buy a 280-lb card for the
+    cheap follow-up it left room for). Dinkelbach's parametric form R = J / J~ - mu f / f~ is
+    additive, so MCTS and lookahead sum it as they sum the sortie's reward, and at depth 1 it
+    picks the best-ratio card (reward 0, every other <= 0): greedy flies the best rate, and a
+    sequence is worth the information it gains beyond what the current rate buys with its fuel.
+    """
+    if not kept.any():
+        return 0.0
+    t = problem.transitions
+    fuel = (problem.base_fuel + (t.root if t is not None else 0.0))[kept] / problem.fuel_median
+    acq = problem.jacq_root[kept] / problem.jacq_median
+    return float(np.max(acq / np.maximum(fuel, 1e-9)))
