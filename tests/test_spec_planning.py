@@ -169,3 +169,5 @@ def test_per_lb_greedy_flies_the_best_rate_and_the_sum_is_dinkelbachs(ftplan_set
     assert np.isclose(total.max(), 0.0, atol=1e-12) and np.argmax(total) == np.argmax(ratio)
     planner = GreedyPlanner(search, ftplan_settings.greedy)
     assert np.argmax(planner.score(p, PlanningState(0.8, 4000.0, 0))) == np.argmax(ratio)
+    # a state with no excess left has met the spec: nothing more is flown, every reward is 0
+    np.testing.assert_array_equal(p.reward_terms(np.zeros(n), 4000.0, 0.8)["total"], 0.0)

@@ -34,7 +34,7 @@ from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.synthesis import Candidate
 from ftplan.planners.acquisition import j_acq, weighted_uncertainty, wivr
 from ftplan.planners.rationale import CandidateScore, PlanningState, Pruned, Rationale
-from ftplan.planners.targets import Targets, fuel_price
+from ftplan.planners.targets import Targets, fuel_price, spec_reward
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -226,10 +226,8 @@ class SearchProblem:
             j_fuel = fuel_cost / np.maximum(np.asarray(fuel_lb, float), MIN_FUEL_LB)[:, None]
         j_trans = np.abs(self.action_mach[None, :] - mach) / (r.mach_max - r.mach_min)
         acq_norm = acq / self.jacq_median
-        if self.per_lb:
-            # a program: fuel priced at the best rate of information per lb now (_rate)
-            total = acq_norm - self.fuel_price * fuel_cost / self.fuel_median
-            total -= r.lambda_trans * j_trans
+        if self.per_lb:  # a program: fuel at the rate of information per lb (targets.py)
+            total = spec_reward(self, acq_norm, fuel_cost, j_trans, var_states)
         else:
             total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
         if budget_lb is not None:

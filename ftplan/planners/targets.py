@@ -58,3 +58,23 @@ def fuel_price(problem: SearchProblem, kept: np.ndarray) -> float:
     fuel = (problem.base_fuel + (t.root if t is not None else 0.0))[kept] / problem.fuel_median
     acq = problem.jacq_root[kept] / problem.jacq_median
     return float(np.max(acq / np.maximum(fuel, 1e-9)))
+
+
+def spec_reward(
+    problem: SearchProblem,
+    acq_norm: np.ndarray,
+    fuel_lb: np.ndarray,
+    j_trans: np.ndarray,
+    var_states: np.ndarray,
+) -> np.ndarray:
+    """R(s, a) = J_acq(s, a) / J~ - mu f(a) / f~ - lambda_trans J_trans (S, A), and 0 from a
+    state whose excess is all gone: the spec is met there and the program flies nothing more
+    (without this a search must price a pointless next card after closing the spec, and
+    prefers to put the closing card off: lookahead flew M0.7 five times in front of M1.0)."""
+    r = problem.reward_settings
+    total = acq_norm - problem.fuel_price * fuel_lb / problem.fuel_median
+    total -= r.lambda_trans * j_trans
+    gap = var_states @ problem.weights
+    met = gap <= 1e-9 * max(float(problem.var_root @ problem.weights), 1e-300)
+    total[met] = 0.0
+    return total
