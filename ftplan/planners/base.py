@@ -331,6 +331,9 @@ class Planner(ABC):
         else by the policy's score); budget; seed."""
         terms = self.root_terms(problem, state)
         r = self.search_settings.reward
+        fuel_terms = r.lambda_fuel * terms["j_fuel"]  # what R subtracts for fuel
+        if problem.per_lb:  # a program's (targets.spec_reward)
+            fuel_terms = problem.fuel_price * terms["fuel_lb"] / problem.fuel_median
         rows = tuple(
             CandidateScore(
                 id=c.maneuver.id,
@@ -339,7 +342,7 @@ class Planner(ABC):
                 q=_finite(values, i, visits),
                 reward=_finite(terms["total"], i),
                 acq_norm=float(terms["acq_norm"][i]),
-                fuel_term=float(r.lambda_fuel * terms["j_fuel"][i]),
+                fuel_term=float(fuel_terms[i]),
                 trans_term=float(r.lambda_trans * terms["j_trans"][i]),
                 fuel_lb=float(terms["fuel_lb"][i]),
             )
