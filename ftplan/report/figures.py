@@ -21,7 +21,8 @@ def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    many = len(summary["policies"]) > 6  # e.g. a truth zoo: the legend beside the axes
+    fig, ax = plt.subplots(figsize=(10.0 if many else 6.4, 4.0), constrained_layout=True)
     # distinct line styles and markers so identical curves (e.g. MCTS = greedy) stay visible
     styles = itertools.cycle([("-", "o", 7), ("--", "s", 5), (":", "^", 5)])
     for p, r in summary["policies"].items():
@@ -38,7 +39,10 @@ def write_figures(summary: dict[str, Any], out: str | Path) -> list[Path]:
     ax.set_title("Cumulative uncertainty reduction (±1σ across sorties)")
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:  # nothing planned yet: no curves, no warning
-        ax.legend()
+        if many:
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+        else:
+            ax.legend()
     paths = [out / "cumulative_dU.png", out / "cumulative_dU.svg"]
     for p in paths:
         fig.savefig(p, dpi=120)
