@@ -7,15 +7,16 @@ R(s, a) = J_acq(s, a) / J~_acq - lambda_fuel J_fuel(s, a) - lambda_trans J_trans
                 = (f_base(a) + f_trans(M_cur -> M_a)) / f~_base     (reward.fuel_scale: median)
   J_trans(s, a) = |M_a - M_cur| / (M_max - M_min)
 
-With the paper's scale (fuel over the fuel left in the tank, ~80 / 4000 lb) and lambda_fuel
-0.02 the fuel term is ~1e-3 of the information term and never changes a choice; "median"
-puts fuel on the information term's scale (f~_base = median candidate base fuel, like J~_acq),
-so lambda_fuel = 1 trades a median card's fuel against a median card's information.
+With the paper's scale (fuel over the fuel left in the tank, ~80 / 4000 lb) and lambda_fuel 0.02
+the fuel term is ~1e-3 of the information term and never changes a choice; "median" puts fuel
+on the information term's scale (f~_base = median candidate base fuel, like J~_acq), so
+lambda_fuel = 1 trades a median card's fuel against a median card's information. A program's
+sortie prices fuel at the root's best information per lb instead (planners/targets.py).
 
-An action whose fuel exceeds the planner's remaining budget (PlanningState.budget_lb, fuel-
-budgeted sorties) is infeasible: its reward is -inf and searches never take it. So is a pruned
-action (`pruned`: index -> why the aircraft cannot fly it, planners.feasibility); the medians
-J~_acq and f~_base are then taken over the candidates that are not pruned.
+An action whose fuel exceeds the planner's remaining budget (PlanningState.budget_lb) is
+infeasible: its reward is -inf and searches never take it. So is a pruned action (`pruned`:
+index -> why the aircraft cannot fly it, planners.feasibility); the medians are then taken over
+the candidates that are not pruned.
 """
 
 from __future__ import annotations
@@ -114,24 +115,24 @@ class SearchProblem:
         self.pruned = dict(pruned or {})
         if any(not 0 <= i < a for i in self.pruned):
             raise ValueError("pruned: candidate index out of range")
-        # None: nothing pruned (the paper's search, bit for bit)
-        self.feasible = None
+        self.feasible = None  # None: nothing pruned (the paper's search, bit for bit)
         if self.pruned:
             self.feasible = np.ones(a, dtype=bool)
             self.feasible[list(self.pruned)] = False
         kept = np.ones(a, dtype=bool) if self.feasible is None else self.feasible
-        r = settings.reward
-        self.reward_settings = r
+        self.reward_settings = settings.reward
         self._kt_per_mach = kt_per_mach(settings.reference_altitude_ft)
         self.jacq_root = self.j_acq(self.var_root)
         med = float(np.median(self.jacq_root[kept])) if kept.any() else 0.0
         if per_lb and kept.any():  # toward a spec most cards credit nothing: the best is J~
             med = float(self.jacq_root[kept].max())
-        # Guard the normaliser: an all-zero acquisition (nothing to learn) must not divide by 0.
+        # an all-zero acquisition (nothing to learn) must not divide by 0
         self.jacq_median = med if med > 0 else (float(self.jacq_root.max()) or 1.0)
         fmed = float(np.median(self.base_fuel[kept])) if kept.any() else 0.0
         self.fuel_median = fmed if fmed > 0 else 1.0  # J_fuel's scale with fuel_scale: median
-        self.fuel_price = 0.0 if not per_lb else fuel_price(self, kept)  # a program's
+        f_root = self.base_fuel + (0.0 if transitions is None else transitions.root)
+        acq, fuel = self.jacq_root[kept] / self.jacq_median, f_root[kept] / self.fuel_median
+        self.fuel_price = fuel_price(acq, fuel) if per_lb else 0.0  # a program's (targets.py)
 
     @classmethod
     def from_belief(
@@ -227,21 +228,17 @@ class SearchProblem:
         j_trans = np.abs(self.action_mach[None, :] - mach) / (r.mach_max - r.mach_min)
         acq_norm = acq / self.jacq_median
         if self.per_lb:  # a program: fuel at the rate of information per lb (targets.py)
-            total = spec_reward(self, acq_norm, fuel_cost, j_trans, var_states)
+            gaps = (var_states @ self.weights, float(self.var_root @ self.weights))
+            total = spec_reward(acq_norm, self.fuel_price * fuel_cost / self.fuel_median,
+                                r.lambda_trans * j_trans, *gaps)  # fmt: skip
         else:
             total = acq_norm - r.lambda_fuel * j_fuel - r.lambda_trans * j_trans
         if budget_lb is not None:
             total = np.where(fuel_cost <= np.asarray(budget_lb, float)[:, None], total, -np.inf)
         if self.feasible is not None:  # the aircraft cannot fly it: like over the budget
             total = np.where(self.feasible[None, :], total, -np.inf)
-        return {
-            "j_acq": acq,
-            "acq_norm": acq_norm,
-            "j_fuel": j_fuel,
-            "j_trans": j_trans,
-            "fuel_lb": fuel_cost,
-            "total": total,
-        }
+        return {"j_acq": acq, "acq_norm": acq_norm, "j_fuel": j_fuel, "j_trans": j_trans,
+                "fuel_lb": fuel_cost, "total": total}  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -7,18 +7,15 @@ exact for the Matern-5/2 kernel up to O(h^2)). Its state in the search is not it
 variance but the excess over the spec's level, e_t = (var_t - tau_t)^+ with tau_t = (band/2)^2:
 the in-tree cap min(dvar_{a,t}, e_t) of J_acq (Sec. III) then credits a card only with the
 variance it removes above the spec, so a met target contributes nothing and an open one at most
-what closes it. Built by cycle/spec_targets.py; SearchProblem.from_belief consumes it.
+what closes it. Built by cycle/spec_targets.py; SearchProblem.from_belief consumes it (this
+module only sees arrays: planners/base imports it, not the other way round).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from ftplan.planners.base import SearchProblem
 
 
 @dataclass(frozen=True)
@@ -41,8 +38,8 @@ class Targets:
             raise ValueError(f"labels must have one entry per target ({t})")
 
 
-def fuel_price(problem: SearchProblem, kept: np.ndarray) -> float:
-    """mu = max_a (J_acq(a) / J~) / (f(a) / f~) over the kept (flyable) cards: the best
+def fuel_price(acq_norm: np.ndarray, fuel_norm: np.ndarray) -> float:
+    """mu = max_a (J_acq(a) / J~) / (f(a) / f~) over the kept (flyable) cards given: the best
     information toward the spec per lb at the root, the transition from here in f(a).
 
     Toward a spec what counts is the ratio sum J / sum f along the program, and a ratio does not
@@ -52,29 +49,24 @@ def fuel_price(problem: SearchProblem, kept: np.ndarray) -> float:
     picks the best-ratio card (reward 0, every other <= 0): greedy flies the best rate, and a
     sequence is worth the information it gains beyond what the current rate buys with its fuel.
     """
-    if not kept.any():
+    if acq_norm.size == 0:
         return 0.0
-    t = problem.transitions
-    fuel = (problem.base_fuel + (t.root if t is not None else 0.0))[kept] / problem.fuel_median
-    acq = problem.jacq_root[kept] / problem.jacq_median
-    return float(np.max(acq / np.maximum(fuel, 1e-9)))
+    return float(np.max(acq_norm / np.maximum(fuel_norm, 1e-9)))
 
 
 def spec_reward(
-    problem: SearchProblem,
     acq_norm: np.ndarray,
-    fuel_lb: np.ndarray,
-    j_trans: np.ndarray,
-    var_states: np.ndarray,
+    priced_fuel: np.ndarray,
+    trans_term: np.ndarray,
+    gap: np.ndarray,
+    root_gap: float,
 ) -> np.ndarray:
     """R(s, a) = J_acq(s, a) / J~ - mu f(a) / f~ - lambda_trans J_trans (S, A), and 0 from a
     state whose excess is all gone: the spec is met there and the program flies nothing more
     (without this a search must price a pointless next card after closing the spec, and
-    prefers to put the closing card off: lookahead flew M0.7 five times in front of M1.0)."""
-    r = problem.reward_settings
-    total = acq_norm - problem.fuel_price * fuel_lb / problem.fuel_median
-    total -= r.lambda_trans * j_trans
-    gap = var_states @ problem.weights
-    met = gap <= 1e-9 * max(float(problem.var_root @ problem.weights), 1e-300)
-    total[met] = 0.0
+    prefers to put the closing card off: lookahead flew M0.7 five times in front of M1.0).
+    priced_fuel: mu f(a) / f~; trans_term: lambda_trans J_trans; gap: each state's weighted
+    excess, root_gap the root's (a state is met when its excess is ~0 against the root's)."""
+    total = acq_norm - priced_fuel - trans_term
+    total[gap <= 1e-9 * max(root_gap, 1e-300)] = 0.0
     return total
