@@ -20,7 +20,7 @@ from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief
 from ftplan.cycle.spec_targets import derivative_functionals, spec_targets
 from ftplan.evaluation.spec import CmLevel, DerivativeBands, Spec
-from ftplan.evaluation.stability import DIMS, _qhat_factor, trim_line
+from ftplan.evaluation.stability import DIMS, qhat_factor, trim_line
 from ftplan.maneuvers.synthesis import synthesize
 from ftplan.planners.acquisition import evaluation_grid, grid_weights, wivr
 from ftplan.planners.base import SearchProblem, SearchSettings
@@ -51,7 +51,7 @@ def _closed_form(belief, settings, models) -> np.ndarray:
     """Variance of (Cm_alpha, Cm_de, Cm_qhat) per trim Mach, flattened Mach-major."""
     tl = trim_line(settings, models)
     _, var = posterior_gradient(belief, tl, DIMS)
-    qf = _qhat_factor(tl, settings.aircraft.mean_chord_ft)
+    qf = qhat_factor(tl, settings.aircraft.mean_chord_ft)
     return np.column_stack([var[:, 0], var[:, 1], var[:, 2] * qf**2]).ravel()
 
 

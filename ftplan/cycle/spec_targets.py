@@ -31,7 +31,7 @@ import numpy as np
 
 from ftplan.cycle.stop import sortie_spec
 from ftplan.evaluation.spec import DERIVATIVES, Spec, evaluate_spec
-from ftplan.evaluation.stability import _qhat_factor, trim_line
+from ftplan.evaluation.stability import qhat_factor, trim_line
 from ftplan.planners.targets import Targets
 
 if TYPE_CHECKING:
@@ -64,7 +64,7 @@ def derivative_functionals(
     """(points (2K, 8), combine (K, 2K), labels, bands) of the spec's derivative bands along
     the trim line: row k is (f(t + h e_d) - f(t - h e_d)) / 2h, times 2V / cbar for Cm_qhat."""
     trim = trim_line(settings, models)
-    qf = _qhat_factor(trim, settings.aircraft.mean_chord_ft)
+    qf = qhat_factor(trim, settings.aircraft.mean_chord_ft)
     span = belief.scaling.span
     points, rows, labels, bands = [], [], [], []
     for i, t in enumerate(trim):

@@ -58,7 +58,7 @@ def trim_line(settings: Settings, models: AeroModels) -> np.ndarray:
     return np.array(rows, dtype=float)
 
 
-def _qhat_factor(states: np.ndarray, chord_ft: float) -> np.ndarray:
+def qhat_factor(states: np.ndarray, chord_ft: float) -> np.ndarray:
     """dQ/dqhat = 2V / cbar with V = sqrt(2 qbar / rho), as in the Morelli mean."""
     return 2.0 * np.sqrt(2.0 * states[:, 2] / states[:, 1]) / chord_ft
 
@@ -74,7 +74,7 @@ def derivative_table(
     states = trim_line(settings, models)
     mean, var = posterior_gradient(belief, states, DIMS)
     sd = np.sqrt(var)
-    qf = _qhat_factor(states, settings.aircraft.mean_chord_ft)
+    qf = qhat_factor(states, settings.aircraft.mean_chord_ft)
     cla = np.asarray(models.lift.slope(states[:, 0]), float)
     est = {
         "cm_alpha": (mean[:, 0], sd[:, 0]),
