@@ -374,3 +374,8 @@ def test_repeat_rationale_compares_with_the_best_new_card():
     why = dataclasses.replace(rationale, repeat=note)
     assert "repeat (flown 2x before): expected ΔU 0.2, value 3 vs best new card B" in why_line(why)
     assert Rationale.from_dict(json.loads(json.dumps(why.to_dict()))) == why  # round trip
+    # a spec-directed plan (u0 None): its J_acq is over the spec's targets, so no ΔU of U is
+    # claimed; the policy's values stay
+    spec = repeat_note(rationale, ["A", "C", "A"], None)
+    assert spec.expected_dU is None and spec.best_new_expected_dU is None
+    assert (spec.value, spec.best_new, spec.best_new_value) == (3.0, "B", 2.5)

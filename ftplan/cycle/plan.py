@@ -47,9 +47,10 @@ def candidates(
     ]
 
 
-def repeat_note(rationale: Rationale, flown: list[str], u0: float) -> RepeatNote | None:
+def repeat_note(rationale: Rationale, flown: list[str], u0: float | None) -> RepeatNote | None:
     """Why a card already flown this sortie was chosen again: its expected dU (J_acq / U_0,
-    the in-tree model's prediction) and the policy's value against the best card not yet flown."""
+    the in-tree model's prediction) and the policy's value against the best card not yet flown.
+    u0 None: a spec-directed plan, whose J_acq is over the spec's targets, not U's grid."""
     if rationale.best not in flown:
         return None
     rows = rationale.by_id()
@@ -61,10 +62,10 @@ def repeat_note(rationale: Rationale, flown: list[str], u0: float) -> RepeatNote
 
     return RepeatNote(
         times_flown_before=flown.count(rationale.best),
-        expected_dU=None if c is None else c.j_acq / u0,
+        expected_dU=None if c is None or u0 is None else c.j_acq / u0,
         value=value(c),
         best_new=new,
-        best_new_expected_dU=None if n is None else n.j_acq / u0,
+        best_new_expected_dU=None if n is None or u0 is None else n.j_acq / u0,
         best_new_value=value(n),
     )
 
@@ -223,7 +224,8 @@ def choose(
     wall = time.perf_counter() - t0
     m = result.maneuver
     why = dataclasses.replace(
-        result.rationale, repeat=repeat_note(result.rationale, inputs.flown, state.U0)
+        result.rationale,
+        repeat=repeat_note(result.rationale, inputs.flown, None if targets is not None else state.U0),
     )
     if result.index is not None:
         c = inputs.cands[result.index]
