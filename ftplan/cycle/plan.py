@@ -17,6 +17,7 @@ from ftplan.cycle.budget import FuelBudgetState, end_by_budget, fuel_budget_stat
 from ftplan.cycle.cost import transition_costs
 from ftplan.cycle.spec_targets import sortie_targets
 from ftplan.cycle.stop import end_by_spec
+from ftplan.evaluation.spec import Spec, SpecResult
 from ftplan.maneuvers.card import Maneuver
 from ftplan.maneuvers.profile import action_space, commanded_g, duration_s
 from ftplan.maneuvers.synthesis import Candidate, synthesize, transition_fuel_lb
@@ -139,12 +140,13 @@ def plan(sortie: Sortie, progress: ProgressFn | None = None) -> Card | None:
     None is returned."""
     sortie.require_phase("plan", Phase.PLAN)
     inputs = gather(sortie)
-    if end_by_spec(sortie, inputs.state):
+    checked = end_by_spec(sortie, inputs.state)
+    if checked is not None and checked[1].met:
         return None
     pruned = prune(sortie, inputs)
     budget = fuel_budget_state(sortie)
     try:
-        chosen = choose(sortie, inputs, pruned, budget, progress)
+        chosen = choose(sortie, inputs, pruned, budget, progress, checked)
     except NoFeasibleActionError as e:
         assert budget is not None  # with nothing pruned everywhere, only a budget ends the plan
         end_by_budget(sortie, budget, cheapest_fuel(inputs, pruned), str(e))
@@ -198,13 +200,14 @@ def choose(
     pruned: dict[int, str] | None,
     budget: FuelBudgetState | None,
     progress: ProgressFn | None,
+    checked: tuple[Spec, SpecResult] | None = None,
 ) -> Chosen:
     """Step 3: the policy's card on the current belief, with why (NoFeasibleActionError when no
-    card fits the budget left)."""
+    card fits the budget left). `checked`: the stop step's spec result (a program's sortie)."""
     settings, state = sortie.settings, inputs.state
     planner = make_planner(sortie.policy, settings, seed=sortie.seed * 1000 + inputs.index)
     t0 = time.perf_counter()
-    targets = None if sortie.policy == "fixed" else sortie_targets(sortie, state)
+    targets = None if sortie.policy == "fixed" else sortie_targets(sortie, state, checked)
     result = planner.plan(
         state.belief,
         state.grid,
@@ -225,7 +228,9 @@ def choose(
     m = result.maneuver
     why = dataclasses.replace(
         result.rationale,
-        repeat=repeat_note(result.rationale, inputs.flown, None if targets is not None else state.U0),
+        repeat=repeat_note(
+            result.rationale, inputs.flown, None if targets is not None else state.U0
+        ),
     )
     if result.index is not None:
         c = inputs.cands[result.index]

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ftplan.cycle.stop import sortie_spec
-from ftplan.evaluation.spec import DERIVATIVES, Spec, evaluate_spec
+from ftplan.evaluation.spec import DERIVATIVES, Spec, SpecResult, evaluate_spec
 from ftplan.evaluation.stability import qhat_factor, trim_line
 from ftplan.planners.targets import Targets
 
@@ -46,16 +46,23 @@ BAND_COLUMNS = (("cm_alpha", 6), ("cm_de", 7), ("cm_qhat", 4))
 FD_STEP = 3e-4  # central-difference step in the GP's scaled [0, 1] units: O(h^2) ~ 1e-5 rel.
 
 
-def sortie_targets(sortie: Sortie, state: ModelState) -> Targets | None:
+def sortie_targets(
+    sortie: Sortie, state: ModelState, checked: tuple[Spec, SpecResult] | None = None
+) -> Targets | None:
     """The sortie's spec targets, or None: no spec (a sortie of its own) or the setting off,
-    and the sortie plans on its wIVR exactly as without a program."""
+    and the sortie plans on its wIVR exactly as without a program. `checked`: the spec and its
+    result on this state, as the plan's stop step (cycle/stop.end_by_spec) just evaluated it."""
     settings = sortie.settings
     if not settings.program.spec_directed:
         return None
-    spec = sortie_spec(sortie)
-    if spec is None:
-        return None
-    return spec_targets(spec, state.belief, state.grid, state.weights, state.models, settings)
+    if checked is None:
+        spec = sortie_spec(sortie)
+        if spec is None:
+            return None
+        checked = (spec, evaluate_spec(spec, state.belief, state.grid, state.weights,
+                                       state.models, settings))  # fmt: skip
+    spec, now = checked
+    return spec_targets(spec, state.belief, state.grid, state.weights, state.models, settings, now)
 
 
 def derivative_functionals(
@@ -94,11 +101,13 @@ def spec_targets(
     weights: np.ndarray,
     models: AeroModels,
     settings: Settings,
+    now: SpecResult | None = None,
 ) -> Targets | None:
     """The targets of the module doc on this belief; None when nothing is open (the spec is
-    met, so the sortie does not plan)."""
+    met, so the sortie does not plan). `now`: the spec's result on this belief, if evaluated."""
     reach = np.flatnonzero(np.asarray(weights, float) > 0)
-    now = evaluate_spec(spec, belief, grid, weights, models, settings)
+    if now is None:
+        now = evaluate_spec(spec, belief, grid, weights, models, settings)
     if now.met:
         return None
     cm = spec.cm_2sigma

@@ -36,11 +36,13 @@ def spec_now(sortie: Sortie, state: ModelState) -> tuple[Spec, SpecResult] | Non
                                sortie.settings)  # fmt: skip
 
 
-def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
-    """Mark the sortie done (end.yaml) when the belief meets the spec; True if it did."""
+def end_by_spec(sortie: Sortie, state: ModelState) -> tuple[Spec, SpecResult] | None:
+    """Check the sortie's spec on the belief and mark the sortie done (end.yaml) when it is met.
+    Returns (spec, result), None for a sortie without a spec: the plan that follows takes its
+    targets from this result rather than evaluating the spec again."""
     checked = spec_now(sortie, state)
     if checked is None:
-        return False
+        return None
     spec, result = checked
     # the program's burn-down reads these: the spec metric the planner saw before each card
     sortie.log(
@@ -53,7 +55,7 @@ def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
         open=open_points(spec, result),  # the cockpit's program line (program/standing.py)
     )
     if not result.met:
-        return False
+        return checked
     record = {
         "reason": "spec met",
         "cm_2sigma": result.cm_2sigma,
@@ -64,4 +66,4 @@ def end_by_spec(sortie: Sortie, state: ModelState) -> bool:
     }
     atomic_write_yaml(sortie.end_path, record)
     sortie.log("spec_met", **{k: v for k, v in record.items() if k != "ended"})
-    return True
+    return checked
