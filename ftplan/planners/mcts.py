@@ -57,10 +57,11 @@ class _Node:
     budget_lb: float | None = None  # fuel budget left at this node (None: no limit)
     eligible: np.ndarray = field(default=None)  # type: ignore[assignment]
     visits: int = 0
-    # N(s, a) and Q(s, a) in `eligible`'s order: the widened prefix of a node is then a view,
-    # not a gather, in the ~12,000 selections of a plan (n_a, q_a: by action index)
-    n_e: np.ndarray = field(default=None)  # type: ignore[assignment]
-    q_e: np.ndarray = field(default=None)  # type: ignore[assignment]
+    # N(s, a) and Q(s, a) in `eligible`'s order, as Python lists: a widened node chooses among
+    # a prefix of a few to a few dozen, where numpy's per-call overhead was most of the ~12,000
+    # selections of a plan (n_a, q_a: by action index)
+    n_e: list[int] = field(default=None)  # type: ignore[assignment]
+    q_e: list[float] = field(default=None)  # type: ignore[assignment]
     tried: int = 0  # distinct eligible actions taken so far (always a prefix's members)
     children: dict[int, _Node] = field(default_factory=dict)
 
@@ -70,8 +71,8 @@ class _Node:
 
     def set_eligible(self, eligible: np.ndarray) -> None:
         self.eligible = eligible
-        self.n_e = np.zeros(eligible.size, dtype=np.int64)
-        self.q_e = np.zeros(eligible.size)
+        self.n_e = [0] * eligible.size
+        self.q_e = [0.0] * eligible.size
 
     @property
     def n_a(self) -> np.ndarray:
@@ -127,6 +128,7 @@ class MCTSPlanner(Planner):
     ) -> SearchOutcome:
         rng = np.random.default_rng(self.seed)
         total = self.budget(problem.n_actions)
+        self._log_visits: dict[int, float] = {}
         root = self._node(
             problem, problem.var_root, state.fuel_remaining_lb, state.mach, state.budget_lb
         )
@@ -147,12 +149,22 @@ class MCTSPlanner(Planner):
         k = node.eligible.size
         if m.widening_alpha > 0:
             k = min(k, max(1, math.ceil(m.widening_c * (node.visits + 1) ** m.widening_alpha)))
-        n = node.n_e[:k]
+        n = node.n_e
         if node.tried < k:  # rng.choice among the untried, in eligible order, as before
-            untried = np.flatnonzero(n == 0)
-            return int(untried[rng.integers(0, untried.size)])
-        ucb = node.q_e[:k] + m.exploration * np.sqrt(np.log(node.visits) / n)
-        return int(np.argmax(ucb))
+            untried = [i for i in range(k) if n[i] == 0]
+            return untried[int(rng.integers(0, len(untried)))]
+        # UCB1 in Python floats: sqrt, /, * and + are IEEE-rounded as numpy's are, and the log
+        # is numpy's own (cached per visit count), so the same bits as the vectorized form
+        log_n = self._log_visits.get(node.visits)
+        if log_n is None:
+            log_n = self._log_visits[node.visits] = float(np.log(node.visits))
+        c, q = m.exploration, node.q_e
+        best, choice = -math.inf, 0
+        for i in range(k):
+            u = q[i] + c * math.sqrt(log_n / n[i])
+            if u > best:  # strict: the first of equal maxima, as argmax
+                best, choice = u, i
+        return choice
 
     def _simulate(
         self, problem: SearchProblem, node: _Node, depth: int, rng: np.random.Generator
