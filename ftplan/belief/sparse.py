@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
@@ -290,11 +290,12 @@ class SparseGPBelief:
     def scaled(self, states: np.ndarray) -> np.ndarray:
         return self.scaling.transform(states)
 
-    def features(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(phi, psi) = (Lz^-1 K(Z, zs), La^-1 phi) for scaled states zs (wIVR's inputs)."""
-        phi = self.phi(zs)
-        psi = lower_solve(self._la, phi.copy())  # the copy: lower_solve works in place
-        return phi, psi
+    def covariance_factor(self, zs: np.ndarray) -> np.ndarray:
+        """w = L_R^T Lz^-1 K(Z, zs) (M, len(zs)), so Sigma(p, q) = k(p, q) - w_p^T w_q (wIVR).
+        Fortran-ordered: both triangular steps from the left in K(zs, Z)'s own memory, and each
+        state's column contiguous, so a candidate's columns are a block, not a gather."""
+        w = blas.dtrsm(1.0, self._lz, self.kernel(zs, self._zu).T, lower=1, overwrite_b=1)
+        return blas.dtrmm(1.0, self.reduction_factor(), w, lower=1, trans_a=1, overwrite_b=1)
 
     def predict(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean and latent variance at states (m, 8) (module doc)."""

@@ -26,7 +26,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.linalg import blas
 
 from ftplan.planners.candidate_states import candidate_union, reductions
 
@@ -49,12 +48,10 @@ def sparse_wivr(
             raise ValueError("functional targets are planned over candidates")
         return np.zeros((0, n_eval)), belief.latent_variance(grid)
     zu, groups = candidate_union(belief, trajectories)
-    kern = belief.kernel
-    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1
-    # (SparseGPBelief.reduction_factor): one triangular solve and one triangular multiply over
-    # [G U], the plan's O(M^2 (N + |U|)) step, then Gram products only
-    w = belief.phi(np.vstack([zg, zu]))
-    # L^T phi in phi's memory: from the right on phi^T (its bytes in Fortran order), as
-    # lower_solve does; from the left LAPACK would copy phi first
-    w = blas.dtrmm(1.0, belief.reduction_factor(), w.T, side=1, lower=1, overwrite_b=1).T
-    return reductions(kern, zg, zu, groups, w, belief.noise_variance, belief.jitter, combine)
+    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1: one triangular
+    # solve and one triangular multiply over [G U], the plan's O(M^2 (N + |U|)) step, then
+    # Gram products only (SparseGPBelief.covariance_factor)
+    w = belief.covariance_factor(np.vstack([zg, zu]))
+    return reductions(
+        belief.kernel, zg, zu, groups, w, belief.noise_variance, belief.jitter, combine
+    )
