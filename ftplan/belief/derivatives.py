@@ -13,6 +13,8 @@ of the derivative is d2k/dz_d dz'_d at r = 0 = (5/3) s2 / l_d^2. The kernel is t
 differentiable, so both are exact; the prior mean is differentiated analytically as well.
 With a trend kernel term h(x)^T B h(x') (belief/trend.py) its slope is added to b_d and
 dh^T B dh to the prior variance: the trend's coefficients and the GP in one posterior.
+With a least-squares trend (gp.trend_fit: wls, belief/wlstrend.py) the prior mean's slope
+carries dh^T beta-hat and the variance adds r_d^T Cov_beta r_d, r_d = dh*/dx_d - H^T K^-1 dk*/dx_d.
 Everything is returned in physical units of the state (per rad, per rad/s, ...).
 """
 
@@ -27,6 +29,7 @@ import scipy.linalg as sla
 from ftplan.belief import STATE_NAMES
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.trend import TrendKernel
+from ftplan.belief.wlstrend import TrendMean, coefficient_variance
 from ftplan.core.errors import NumericalError
 
 if TYPE_CHECKING:
@@ -60,6 +63,8 @@ def mean_gradient(mean: object, states: np.ndarray) -> np.ndarray:
     dependence on q, qbar and rho.
     """
     x = np.atleast_2d(np.asarray(states, float))
+    if isinstance(mean, TrendMean):  # m(x) + h(x)^T beta-hat
+        return mean_gradient(mean.base, x) + mean.trend.state_gradient(x)
     own = getattr(mean, "gradient", None)
     if callable(own):  # a mean type that knows its own slope (other mean options)
         return np.asarray(own(x), float)
@@ -141,4 +146,11 @@ def posterior_gradient(
             zs = belief.scaled(xs[sl])
             pri += np.column_stack([trend.gradient_prior(zs, d) for d in idx])
         var[sl] = np.maximum(pri - explained, 0.0) / span**2
+        if isinstance(belief.mean, TrendMean):  # + r_d^T Cov_beta r_d, in physical units
+            vs = v.reshape(n, k, m)
+            for j, d in enumerate(idx):
+                dh = belief.mean.trend.basis.gradient(xs[sl], d)
+                var[sl, j] += coefficient_variance(
+                    belief.mean, chol, belief.x, dh, vs[:, j] / span[j]
+                )
     return mean, var

@@ -32,6 +32,7 @@ from ftplan.belief.scaling import InputScaling
 from ftplan.belief.trend import TrendKernel, TrimTable, trend_from_settings
 from ftplan.belief.trendstore import extra_arrays, kernel_from_arrays
 from ftplan.belief.warp import MachWarp
+from ftplan.belief.wlstrend import TrendMean, predictive_coefficient_variance, wls_mean
 from ftplan.core.durability import sync_file
 from ftplan.core.errors import FtplanError, NumericalError
 
@@ -58,7 +59,7 @@ class GPBelief:
         y: np.ndarray,
         *,
         kernel: Matern52ARD | TrendKernel,
-        mean: MorelliMean,
+        mean: MorelliMean | TrendMean,
         noise_variance: float,
         scaling: InputScaling | None = None,
         jitter: tuple[float, ...] = (0.0, 1e-10, 1e-8, 1e-6),
@@ -131,6 +132,14 @@ class GPBelief:
             scaling = scaling_from_settings(settings, x)
             noise = noise_from_settings(settings)
             trend = trend_from_settings(settings, trims, scaling, Matern52ARD(np.ones(x.shape[1])))
+        cold_wls = start is None and trend is not None and gp.trend_fit == "wls"
+        if isinstance(mean, TrendMean) or cold_wls:
+            # gp.trend_fit: wls: beta-hat by the trend's own least squares into the prior mean,
+            # the Matern on the residual (belief/wlstrend.py); the floor is its sigma-hat^2
+            basis = mean.trend.basis if isinstance(mean, TrendMean) else trend.basis  # type: ignore[union-attr]
+            mean, trend = wls_mean(mean, basis, x, y, noise), None
+            if gp.noise_floor_from_trend:
+                gp = with_floor(gp, mean.trend.residual_variance)
         keep = fit_subset(x.shape[0], gp.max_fit_points)  # hyperparameters on a stride
         z = scaling.transform(x[keep])
         resid = y[keep] - mean(x[keep])
@@ -217,7 +226,7 @@ class GPBelief:
         mu = self.mean(xs) + ks.T @ self._alpha
         v = sla.solve_triangular(self._chol, ks, lower=True, check_finite=False)
         var = self.kernel.diag(self.scaled(xs)) - np.einsum("ij,ij->j", v, v)
-        return mu, np.maximum(var, 0.0)
+        return mu, self._with_coefficient_variance(np.maximum(var, 0.0), xs, v)
 
     def latent_variance(self, states: np.ndarray) -> np.ndarray:
         """predict's variance alone, for maps of many states (the envelope's 2,665): the
@@ -225,7 +234,17 @@ class GPBelief:
         to ~1e-15 relative."""
         xs = np.atleast_2d(np.asarray(states, float))
         v = lower_solve(self._chol, self.kernel(self._z, self.scaled(xs)))
-        return np.maximum(self.kernel.diag(self.scaled(xs)) - np.einsum("ij,ij->j", v, v), 0.0)
+        var = np.maximum(self.kernel.diag(self.scaled(xs)) - np.einsum("ij,ij->j", v, v), 0.0)
+        return self._with_coefficient_variance(var, xs, v)
+
+    def _with_coefficient_variance(
+        self, var: np.ndarray, xs: np.ndarray, v: np.ndarray
+    ) -> np.ndarray:
+        """var + r^T Cov_beta r of a least-squares trend (gp.trend_fit: wls); var untouched
+        otherwise (joint stays bit for bit)."""
+        if not isinstance(self.mean, TrendMean):
+            return var
+        return var + predictive_coefficient_variance(self.mean, self._chol, self.x, xs, v)
 
     def log_marginal_likelihood(self) -> float:
         return log_marginal_likelihood(self._chol, self._resid)
@@ -291,7 +310,7 @@ class GPBelief:
                     mean_theta=np.asarray(self.mean.theta, float),
                     mean_chord_ft=np.float64(self.mean.mean_chord_ft),
                     jitter=np.asarray(self.jitter, float),
-                    **extra_arrays(self.kernel, self.noise_model),
+                    **extra_arrays(self.kernel, self.noise_model, self.mean),
                     **warp_arrays(self.scaling),
                 )
                 f.flush()
@@ -332,14 +351,14 @@ class GPBelief:
             warp = None if warp is None else MachWarp(float(warp))
             scaling = InputScaling(data["scale_lower"], data["scale_upper"], warp)
             base = Matern52ARD(data["length_scales"], float(data["signal_variance"]))
-            kernel, noise = kernel_from_arrays(data, base, scaling, float(data["mean_chord_ft"]))
+            chord = float(data["mean_chord_ft"])
+            kernel, noise, wls = kernel_from_arrays(data, base, scaling, chord)
+            mean = MorelliMean(tuple(float(v) for v in data["mean_theta"]), chord)
             return cls(
                 data["x"],
                 data["y"],
                 kernel=kernel,
-                mean=MorelliMean(
-                    tuple(float(v) for v in data["mean_theta"]), float(data["mean_chord_ft"])
-                ),
+                mean=mean if wls is None else TrendMean(mean, wls),
                 noise_variance=float(data["noise_variance"]),
                 scaling=scaling,
                 jitter=tuple(float(v) for v in data["jitter"]),

@@ -283,8 +283,19 @@ def coefficient_posterior(
 
 
 def trend_coefficients(belief: object) -> dict[str, dict[str, float]] | None:
-    """{name: {mean, sd}} of the trend's coefficients in a fitted belief (None without one)."""
+    """{name: {mean, sd}} of the trend's coefficients in a fitted belief (None without one):
+    the joint posterior, or a least-squares trend's beta-hat and Cov_beta (belief/wlstrend.py)."""
+    from ftplan.belief.wlstrend import TrendMean  # it imports this module
+
     kern = getattr(belief, "kernel", None)
+    mean_fn = getattr(belief, "mean", None)
+    if isinstance(mean_fn, TrendMean):
+        t = mean_fn.trend
+        sds = np.sqrt(np.maximum(np.diag(t.cov), 0.0))
+        return {
+            n: {"mean": float(m), "sd": float(v)}
+            for n, m, v in zip(t.basis.names, t.coef, sds, strict=True)
+        }
     if not isinstance(kern, TrendKernel):
         return None
     import scipy.linalg as sla

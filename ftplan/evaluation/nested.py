@@ -11,7 +11,8 @@ The variants (declared in docs/t38-validation.md before any was scored): the tre
 without Mach terms, or on each maneuver's elevator schedule (trim_qs), with or without the
 speed term M - M0 (+dM), x the noise model
 (constant sigma_n^2 with the profile's floor, or q-bar scaled with the trend-residual floor),
-x the 5 Hz samples all or every 5th (1 s apart).
+x the 5 Hz samples all or every 5th (1 s apart), x the trend's coefficients integrated out
+with the Matern (joint, no suffix) or by the trend's own weighted least squares (/wls).
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ from ftplan.settings import Settings
 from ftplan.sortie.folder import Sortie
 
 VARIANTS: dict[str, dict[str, object]] = {
-    f"{t}{'+dM' if dm else ''}/{n}/s{k}": {
-        "trend": t, "trend_mach_increment": dm, **noise, "train_stride": k
+    f"{t}{'+dM' if dm else ''}/{n}/s{k}{'' if fit == 'joint' else '/' + fit}": {
+        "trend": t, "trend_mach_increment": dm, **noise, "train_stride": k, "trend_fit": fit
     }
     for t in ("trim", "trim_mach", "trim_qs")
     for dm in (False, True)
@@ -44,6 +45,7 @@ VARIANTS: dict[str, dict[str, object]] = {
         ("qbar", {"noise_model": "qbar", "noise_floor_from_trend": True}),
     )
     for k in (1, 5)
+    for fit in ("joint", "wls")
 }  # fmt: skip
 
 Event = tuple[int, str, np.ndarray, np.ndarray, np.ndarray]

@@ -26,6 +26,7 @@ from ftplan.settings.types import (
     GP_OPTIMIZERS,
     GP_REFITS,
     GP_SCALINGS,
+    GP_TREND_FITS,
     GP_TRENDS,
     LENGTH_SCALE_PRIORS,
     Settings,
@@ -245,6 +246,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("length_scale_prior", LENGTH_SCALE_PRIORS),
         ("trend", GP_TRENDS),
         ("noise_model", GP_NOISE_MODELS),
+        ("trend_fit", GP_TREND_FITS),
         ("mach_warp", GP_MACH_WARPS),
     ):
         if getattr(s.gp, key) not in allowed:

@@ -89,6 +89,7 @@ GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
+GP_TREND_FITS = ("joint", "wls")  # belief/trend.py (joint), belief/wlstrend.py (wls)
 GP_MACH_WARPS = ("none", "prandtl_glauert")  # belief/warp.py
 
 
@@ -137,6 +138,10 @@ class GPSettings:
     # same per unit Mach): B = diag(sd^2), vague against plausible values (|Cm_a| < 1.5/rad)
     trend_prior_sd: tuple[float, float, float] = (3.0, 3.0, 50.0)
     trend_trim_seconds: float = field(default=1.0, metadata=value_range(0.0, 60.0))
+    # how the trend's coefficients are fitted: joint (integrated out with the Matern, the
+    # kernel term) | wls (the trend's own weighted least squares, its covariance propagated,
+    # the Matern on the residual only; belief/wlstrend.py). No effect with trend: none.
+    trend_fit: str = "joint"
     # add dM = M - M0 (M0 the maneuver's trim Mach) to the basis: the speed term Cm_M of the
     # classic equation-error model, prior sd per unit Mach
     trend_mach_increment: bool = False
