@@ -71,8 +71,11 @@ settings:
     # trained on every 5th sample (1 s apart: the SG derivative's error is correlated over 0.8 s).
     # Chosen by nested leave-one-event-out (docs/t38-validation.md): in all five folds against
     # constant noise and Mach terms; in 3 of 5 against trim_qs (the elevator-schedule basis),
-    # in 5 of 5 against the speed term (trend_mach_increment).
+    # in 5 of 5 against the speed term (trend_mach_increment). Round 4: the trend's coefficients
+    # by its own weighted least squares, covariance propagated, the Matern on the residual
+    # (belief/wlstrend.py), chosen over the joint fit in 5 of 5 inner selections.
     trend: trim
+    trend_fit: wls
     noise_model: qbar
     noise_qbar_ref_psf: 300.0
     noise_floor_from_trend: true
