@@ -161,3 +161,13 @@ def test_fit_puts_the_least_squares_trend_in_the_mean() -> None:
 def test_bad_trend_fit_is_a_one_line_error() -> None:
     with pytest.raises(ConfigError, match=r"gp\.trend_fit: one of joint, wls"):
         load_settings(overrides={"gp": {"trend_fit": "gls"}})
+
+
+def test_nested_variant_names() -> None:
+    from ftplan.evaluation.nested import VARIANTS
+
+    assert VARIANTS["trim/qbar/s5/wls"]["trend_fit"] == "wls"
+    assert VARIANTS["trim/qbar/s5"]["trend_fit"] == "joint"  # earlier rounds' names unchanged
+    assert {k: v for k, v in VARIANTS["trim/qbar/s5/wls"].items() if k != "trend_fit"} == {
+        k: v for k, v in VARIANTS["trim/qbar/s5"].items() if k != "trend_fit"
+    }
