@@ -137,7 +137,7 @@ class GPBelief:
             # gp.trend_fit: wls: beta-hat by the trend's own least squares into the prior mean,
             # the Matern on the residual (belief/wlstrend.py); the floor is its sigma-hat^2
             basis = mean.trend.basis if isinstance(mean, TrendMean) else trend.basis  # type: ignore[union-attr]
-            mean, trend = wls_mean(mean, basis, x, y, noise), None
+            mean, trend = wls_mean(mean, basis, x, y, noise, gp.trend_cov), None
             if gp.noise_floor_from_trend:
                 gp = with_floor(gp, mean.trend.residual_variance)
         keep = fit_subset(x.shape[0], gp.max_fit_points)  # hyperparameters on a stride

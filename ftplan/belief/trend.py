@@ -98,6 +98,10 @@ class TrimTable:
         dr = np.log(rho / self.table[None, :, 1]) / _TRIM_LOG_RHO_UNIT
         return np.argmin(dm * dm + dr * dr, axis=1)
 
+    def maneuver(self, states: np.ndarray) -> np.ndarray:
+        """Index of the nearest recorded maneuver per row (its own, for a recorded state)."""
+        return self._nearest(states)
+
     def lookup(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(alpha0, de0) per row: the trim of the nearest recorded condition."""
         k = self._nearest(states)

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ftplan.belief.clustercov import jackknife_covariance
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.noise import QbarNoise
 from ftplan.belief.trend import TrendBasis
@@ -61,9 +62,15 @@ class WlsTrend:
 
     @classmethod
     def fit(
-        cls, basis: TrendBasis, x: np.ndarray, resid: np.ndarray, scale: np.ndarray | None
+        cls,
+        basis: TrendBasis,
+        x: np.ndarray,
+        resid: np.ndarray,
+        scale: np.ndarray | None,
+        cov: str = "iid",
     ) -> WlsTrend:
-        """Weighted least squares of resid (y - m(X)) on h(X), weights 1 / scale."""
+        """Weighted least squares of resid (y - m(X)) on h(X), weights 1 / scale; cov "maneuver"
+        adds the leave-one-maneuver-out jackknife (gp.trend_cov, belief/clustercov.py)."""
         h = basis.features(x)
         n, p = h.shape
         if n <= p:
@@ -78,7 +85,11 @@ class WlsTrend:
         e = resid - h @ coef
         s2 = float(np.sum(w * e * e) / (n - p))
         rinv = sla.solve_triangular(r, np.eye(p), check_finite=False)
-        return cls(basis, coef, s2 * (rinv @ rinv.T), s2)
+        cov_b = s2 * (rinv @ rinv.T)
+        if cov == "maneuver":
+            groups = basis.trims.maneuver(x)
+            cov_b = cov_b + jackknife_covariance(h, w, resid, groups, coef)
+        return cls(basis, coef, cov_b, s2)
 
     def value(self, x: np.ndarray) -> np.ndarray:
         return self.basis.features(x) @ self.coef
@@ -115,11 +126,13 @@ def wls_mean(
     x: np.ndarray,
     y: np.ndarray,
     noise: QbarNoise | None,
+    cov: str = "iid",
 ) -> TrendMean:
-    """The least-squares trend on (x, y) around the base mean (a TrendMean's base on a refit)."""
+    """The least-squares trend on (x, y) around the base mean (a TrendMean's base on a refit);
+    cov is gp.trend_cov."""
     base = mean.base if isinstance(mean, TrendMean) else mean
     scale = None if noise is None else noise.scale(x)
-    return TrendMean(base, WlsTrend.fit(basis, x, y - base(x), scale))
+    return TrendMean(base, WlsTrend.fit(basis, x, y - base(x), scale, cov))
 
 
 def coefficient_variance(

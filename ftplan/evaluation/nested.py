@@ -12,7 +12,9 @@ without Mach terms, or on each maneuver's elevator schedule (trim_qs), with or w
 speed term M - M0 (+dM), x the noise model
 (constant sigma_n^2 with the profile's floor, or q-bar scaled with the trend-residual floor),
 x the 5 Hz samples all or every 5th (1 s apart), x the trend's coefficients integrated out
-with the Matern (joint, no suffix) or by the trend's own weighted least squares (/wls).
+with the Matern (joint, no suffix) or by the trend's own weighted least squares (/wls), its
+covariance iid or with the leave-one-maneuver-out jackknife (/wls/maneuver). --gate admits
+a variant only if its trend fitted on the outer training events is stable (evaluation/gate.py).
 """
 
 from __future__ import annotations
@@ -21,22 +23,23 @@ import argparse
 import dataclasses
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ftplan.belief.gp import GPBelief
-from ftplan.belief.trend import TrimTable, trim_table
+from ftplan.belief.trend import TrimTable, trend_coefficients, trim_table
 from ftplan.core.errors import FtplanError
 from ftplan.core.threads import one_blas_thread
 from ftplan.evaluation.baselines import TrimLinearModel, trim_basis, zero_model
+from ftplan.evaluation.gate import admissible_choice, gate_reasons
 from ftplan.evaluation.validation import LinearModel, Scores, event_data, scores
 from ftplan.settings import Settings
 from ftplan.sortie.folder import Sortie
 
 VARIANTS: dict[str, dict[str, object]] = {
     f"{t}{'+dM' if dm else ''}/{n}/s{k}{'' if fit == 'joint' else '/' + fit}": {
-        "trend": t, "trend_mach_increment": dm, **noise, "train_stride": k, "trend_fit": fit
+        "trend": t, "trend_mach_increment": dm, **noise, "train_stride": k, **fs
     }
     for t in ("trim", "trim_mach", "trim_qs")
     for dm in (False, True)
@@ -45,7 +48,11 @@ VARIANTS: dict[str, dict[str, object]] = {
         ("qbar", {"noise_model": "qbar", "noise_floor_from_trend": True}),
     )
     for k in (1, 5)
-    for fit in ("joint", "wls")
+    for fit, fs in (
+        ("joint", {"trend_fit": "joint", "trend_cov": "iid"}),
+        ("wls", {"trend_fit": "wls", "trend_cov": "iid"}),
+        ("wls/maneuver", {"trend_fit": "wls", "trend_cov": "maneuver"}),
+    )
 }  # fmt: skip
 
 Event = tuple[int, str, np.ndarray, np.ndarray, np.ndarray]
@@ -55,16 +62,23 @@ def variant_settings(settings: Settings, name: str) -> Settings:
     return dataclasses.replace(settings, gp=dataclasses.replace(settings.gp, **VARIANTS[name]))
 
 
-def gp_scores(
-    settings: Settings, train: list[Event], test: Event, trims: TrimTable
-) -> tuple[Scores, float]:
+def fit_gp(settings: Settings, train: list[Event], trims: TrimTable) -> GPBelief:
     k = settings.gp.train_stride
     xt = np.vstack([d[3][::k] for d in train])
     yt = np.concatenate([d[4][::k] for d in train])
-    gp = GPBelief.fit(xt, yt, settings, trims=trims)
+    return GPBelief.fit(xt, yt, settings, trims=trims)
+
+
+def score_gp(gp: GPBelief, test: Event) -> tuple[Scores, float]:
     with one_blas_thread():
         mu, var = gp.predict(test[3])
     return scores(test[4], mu, var + gp.noise_at(test[3])), gp.noise_variance
+
+
+def gp_scores(
+    settings: Settings, train: list[Event], test: Event, trims: TrimTable
+) -> tuple[Scores, float]:
+    return score_gp(fit_gp(settings, train, trims), test)
 
 
 @dataclass(frozen=True)
@@ -78,9 +92,17 @@ class OuterFold:
     trim_linear: Scores
     zero: Scores
     noise_variance: float
+    # --gate (evaluation/gate.py): variant -> why it was ruled out; the gated coefficients
+    excluded: dict[str, str] = field(default_factory=dict)
+    coefficients: dict[str, dict[str, float]] = field(default_factory=dict)
+    fallback: bool = False
 
 
-def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[OuterFold]:
+def nested(
+    sortie: Sortie, variants: list[str] | None = None, log=None, gate: bool = False
+) -> list[OuterFold]:
+    """gate: choose only among variants whose trend, fitted on the outer fold's training
+    events, has Cm_alpha < 0 and Cm_qhat < 0 (evaluation/gate.py)."""
     settings = sortie.settings
     data = event_data(sortie)
     if len(data) < 3:
@@ -97,9 +119,26 @@ def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[
             inner[name] = float(np.mean(nl))
             if log:
                 log(f"event {test[1]}: inner {name} NLPD {inner[name]:.3f}")
-        chosen = min(inner, key=inner.__getitem__)
+        excluded: dict[str, str] = {}
+        coefs: dict[str, dict[str, float]] = {}
+        fits: dict[str, GPBelief] = {}
+        fallback = False
+        if gate:
+            for name in names:
+                fits[name] = fit_gp(variant_settings(settings, name), rest, trims)
+                c = trend_coefficients(fits[name]) or {}
+                coefs[name] = {n: v["mean"] for n, v in c.items()}
+                why = gate_reasons(c or None)
+                if why:
+                    excluded[name] = "; ".join(why)
+                if log:
+                    log(f"event {test[1]}: gate {name}: {excluded.get(name, 'admissible')}")
+            chosen, fallback = admissible_choice(inner, excluded)
+        else:
+            chosen = min(inner, key=inner.__getitem__)
         vs = variant_settings(settings, chosen)
-        g, sn2 = gp_scores(vs, rest, test, trims)
+        gfit = fits[chosen] if chosen in fits else fit_gp(vs, rest, trims)
+        g, sn2 = score_gp(gfit, test)
         xt = np.vstack([d[3] for d in rest])
         yt = np.concatenate([d[4] for d in rest])
         lin = scores(test[4], *LinearModel.fit(xt, yt).predict(test[3]))
@@ -115,10 +154,17 @@ def nested(sortie: Sortie, variants: list[str] | None = None, log=None) -> list[
                 scores(test[4], *tl.predict(test[3])),
                 scores(test[4], *zero_model(yt, len(test[4]))),
                 sn2,
+                excluded,
+                coefs,
+                fallback,
             )  # fmt: skip
         )
         if log:
-            log(f"event {test[1]}: chose {chosen}, RMSE {g.rmse:.3e}, cov {g.coverage_2sigma:.2f}")
+            fb = " (fallback)" if fallback else ""
+            log(
+                f"event {test[1]}: chose {chosen}{fb}, RMSE {g.rmse:.3e}, "
+                f"cov {g.coverage_2sigma:.2f}"
+            )
     return out
 
 
@@ -127,13 +173,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("sortie")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--variants", default="", help="comma-separated subset of VARIANTS")
+    ap.add_argument("--gate", action="store_true", help="Cm_alpha < 0, Cm_qhat < 0 (gate.py)")
     a = ap.parse_args(argv)
     try:
         names = [v for v in a.variants.split(",") if v] or None
         for v in names or []:
             if v not in VARIANTS:
                 raise FtplanError(f"unknown variant {v!r}: choose from {', '.join(VARIANTS)}")
-        folds = nested(Sortie.load(a.sortie), names, log=lambda m: print(m, file=sys.stderr))
+        log = lambda m: print(m, file=sys.stderr)  # noqa: E731
+        folds = nested(Sortie.load(a.sortie), names, log=log, gate=a.gate)
     except FtplanError as e:
         print(f"ftplan: {e}", file=sys.stderr)
         return 1
@@ -146,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| {f.label} | {f.n} | {f.chosen} | {f.gp.rmse:.3e} | {f.linear.rmse:.3e} | "
               f"{f.trim_linear.rmse:.3e} | {f.zero.rmse:.3e} | {f.gp.coverage_2sigma:.2f} | "
               f"{f.gp.nlpd:.2f} | {f.noise_variance:.2e} |")  # fmt: skip
+    for f in folds:
+        for name, why in f.excluded.items():
+            print(f"event {f.label}: gate ruled out {name}: {why}")
     return 0
 
 

@@ -26,6 +26,7 @@ from ftplan.settings.types import (
     GP_OPTIMIZERS,
     GP_REFITS,
     GP_SCALINGS,
+    GP_TREND_COVS,
     GP_TREND_FITS,
     GP_TRENDS,
     LENGTH_SCALE_PRIORS,
@@ -247,6 +248,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("trend", GP_TRENDS),
         ("noise_model", GP_NOISE_MODELS),
         ("trend_fit", GP_TREND_FITS),
+        ("trend_cov", GP_TREND_COVS),
         ("mach_warp", GP_MACH_WARPS),
     ):
         if getattr(s.gp, key) not in allowed:

@@ -90,6 +90,7 @@ LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 GP_TREND_FITS = ("joint", "wls")  # belief/trend.py (joint), belief/wlstrend.py (wls)
+GP_TREND_COVS = ("iid", "maneuver")  # belief/wlstrend.py (iid), belief/clustercov.py (maneuver)
 GP_MACH_WARPS = ("none", "prandtl_glauert")  # belief/warp.py
 
 
@@ -142,6 +143,9 @@ class GPSettings:
     # kernel term) | wls (the trend's own weighted least squares, its covariance propagated,
     # the Matern on the residual only; belief/wlstrend.py). No effect with trend: none.
     trend_fit: str = "joint"
+    # Cov_beta of trend_fit: wls: iid (sigma-hat^2 (H^T W H)^-1, independent samples) | maneuver
+    # (+ a leave-one-maneuver-out jackknife of beta-hat; belief/clustercov.py)
+    trend_cov: str = "iid"
     # add dM = M - M0 (M0 the maneuver's trim Mach) to the basis: the speed term Cm_M of the
     # classic equation-error model, prior sd per unit Mach
     trend_mach_increment: bool = False
