@@ -73,9 +73,12 @@ settings:
     # constant noise and Mach terms; in 3 of 5 against trim_qs (the elevator-schedule basis),
     # in 5 of 5 against the speed term (trend_mach_increment). Round 4: the trend's coefficients
     # by its own weighted least squares, covariance propagated, the Matern on the residual
-    # (belief/wlstrend.py), chosen over the joint fit in 5 of 5 inner selections.
+    # (belief/wlstrend.py), chosen over the joint fit in 5 of 5 inner selections. Round 5: its
+    # covariance with the leave-one-maneuver-out jackknife (belief/clustercov.py), chosen in 3 of
+    # 5 outer folds with the Cm_alpha, Cm_qhat < 0 gate (the joint fit in the other 2).
     trend: trim
     trend_fit: wls
+    trend_cov: maneuver
     noise_model: qbar
     noise_qbar_ref_psf: 300.0
     noise_floor_from_trend: true
