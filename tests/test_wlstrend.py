@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ftplan.belief.derivatives import posterior_gradient
-from ftplan.belief.gp import GPBelief
+from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.noise import QbarNoise
@@ -171,3 +171,27 @@ def test_nested_variant_names() -> None:
     assert {k: v for k, v in VARIANTS["trim/qbar/s5/wls"].items() if k != "trend_fit"} == {
         k: v for k, v in VARIANTS["trim/qbar/s5"].items() if k != "trend_fit"
     }
+
+
+def test_the_gate_keeps_the_joint_trend_where_least_squares_is_no_aircraft() -> None:
+    """gp.trend_gate: Cm = m(x) + h^T beta with Cm_alpha = +0.5 (statically unstable) is
+    refused with its reason and the fit keeps the joint (kernel-term) trend; Cm_alpha = -0.5
+    passes; a refit whose new beta-hat fails keeps the start's."""
+    x, _, trims = _data()
+    s = _settings(trend_fit="wls", trend_gate=True)
+    h = TrendBasis(trims, s.aircraft.mean_chord_ft).features(x)
+    base = morelli_mean_from_settings(s)(x)
+    noise = 1e-4 * np.random.default_rng(1).standard_normal(len(x))
+    y_stable = base + h @ np.array([-0.5, -0.6, -10.0]) + noise
+    y_unstable = base + h @ np.array([+0.5, -0.6, -10.0]) + noise
+    stable = GPBelief.fit(x, y_stable, s, trims=trims)
+    assert isinstance(stable.mean, TrendMean) and "trend_gate_refused" not in stable.fit_report
+    refused = GPBelief.fit(x, y_unstable, s, trims=trims)
+    assert not isinstance(refused.mean, TrendMean)
+    assert trend_coefficients(refused) is not None  # the joint trend, integrated out
+    assert refused.fit_report["trend_gate_refused"].startswith("Cm_alpha = +0.5")
+    ungated = GPBelief.fit(x, y_unstable, _settings(trend_fit="wls"), trims=trims)
+    assert isinstance(ungated.mean, TrendMean) and ungated.mean.trend.coef[0] > 0
+    held = GPBelief.fit(x, y_unstable, s, start=stable)  # a refit: the start's beta-hat stays
+    np.testing.assert_array_equal(held.mean.trend.coef, stable.mean.trend.coef)
+    assert "trend_gate_refused" in held.fit_report

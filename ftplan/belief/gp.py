@@ -32,7 +32,7 @@ from ftplan.belief.scaling import InputScaling
 from ftplan.belief.trend import TrendKernel, TrimTable, trend_from_settings
 from ftplan.belief.trendstore import extra_arrays, kernel_from_arrays
 from ftplan.belief.warp import MachWarp
-from ftplan.belief.wlstrend import TrendMean, predictive_coefficient_variance, wls_mean
+from ftplan.belief.wlstrend import TrendMean, gated_wls_mean, predictive_coefficient_variance
 from ftplan.core.durability import sync_file
 from ftplan.core.errors import FtplanError, NumericalError
 
@@ -133,12 +133,14 @@ class GPBelief:
             noise = noise_from_settings(settings)
             trend = trend_from_settings(settings, trims, scaling, Matern52ARD(np.ones(x.shape[1])))
         cold_wls = start is None and trend is not None and gp.trend_fit == "wls"
+        refused: list[str] = []
         if isinstance(mean, TrendMean) or cold_wls:
             # gp.trend_fit: wls: beta-hat by the trend's own least squares into the prior mean,
             # the Matern on the residual (belief/wlstrend.py); the floor is its sigma-hat^2
             basis = mean.trend.basis if isinstance(mean, TrendMean) else trend.basis  # type: ignore[union-attr]
-            mean, trend = wls_mean(mean, basis, x, y, noise, gp.trend_cov), None
-            if gp.noise_floor_from_trend:
+            wls, refused = gated_wls_mean(mean, basis, x, y, noise, gp)
+            mean, trend = (wls, None) if wls is not None else (mean, trend)
+            if isinstance(mean, TrendMean) and gp.noise_floor_from_trend:
                 gp = with_floor(gp, mean.trend.residual_variance)
         keep = fit_subset(x.shape[0], gp.max_fit_points)  # hyperparameters on a stride
         z = scaling.transform(x[keep])
@@ -160,6 +162,8 @@ class GPBelief:
             noise_model=noise,
         )
         belief.fit_report = {"log_marginal_likelihood": belief.log_marginal_likelihood(), **report}
+        if refused:  # gp.trend_gate: the least-squares trend is not an aircraft's
+            belief.fit_report["trend_gate_refused"] = "; ".join(refused)
         return belief
 
     def refit(self, settings: Settings) -> GPBelief:

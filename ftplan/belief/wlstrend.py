@@ -30,7 +30,9 @@ add_data conditions with beta-hat and Cov_beta held, as it holds the hyperparame
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
@@ -40,6 +42,9 @@ from ftplan.belief.mean import MorelliMean
 from ftplan.belief.noise import QbarNoise
 from ftplan.belief.trend import TrendBasis
 from ftplan.core.errors import NumericalError
+
+if TYPE_CHECKING:
+    from ftplan.settings import GPSettings
 
 
 @dataclass(frozen=True)
@@ -118,6 +123,32 @@ class TrendMean:
     def __call__(self, states: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(np.asarray(states, float))
         return self.base(x) + self.trend.value(x)
+
+
+GATED = (("d_alpha", "Cm_alpha"), ("qhat", "Cm_qhat"))  # basis name, derivative
+
+
+def unstable_reasons(coef: Mapping[str, float]) -> list[str]:
+    """Why trend coefficients (by basis name) are not an aircraft's (empty: admissible):
+    Cm_alpha >= 0 (statically unstable) or Cm_qhat >= 0 (no pitch damping)."""
+    return [f"{label} = {coef[k]:+.3g} >= 0" for k, label in GATED if k in coef and not coef[k] < 0]
+
+
+def gated_wls_mean(
+    mean: MorelliMean | TrendMean,
+    basis: TrendBasis,
+    x: np.ndarray,
+    y: np.ndarray,
+    noise: QbarNoise | None,
+    gp: GPSettings,
+) -> tuple[MorelliMean | TrendMean | None, list[str]]:
+    """wls_mean, or (None, reasons) when gp.trend_gate refuses its beta-hat: the caller keeps
+    the joint trend (a cold fit) or the start's beta-hat (a refit)."""
+    fitted = wls_mean(mean, basis, x, y, noise, gp.trend_cov)
+    if not gp.trend_gate:
+        return fitted, []
+    reasons = unstable_reasons(dict(zip(basis.names, fitted.trend.coef, strict=True)))
+    return (None, reasons) if reasons else (fitted, [])
 
 
 def wls_mean(

@@ -15,22 +15,19 @@ selection falls back to FALLBACK, the map shipped in T-38 round 3.
 
 from __future__ import annotations
 
+from ftplan.belief.wlstrend import GATED, unstable_reasons
+
 FALLBACK = "trim/qbar/s5"
-GATED = (("d_alpha", "Cm_alpha"), ("qhat", "Cm_qhat"))
 
 
 def gate_reasons(coefs: dict[str, dict[str, float]] | None) -> list[str]:
     """Why a trend fails the gate (empty: admissible); coefs as trend_coefficients returns."""
     if coefs is None:
         return ["no trend coefficients"]
-    out = []
     for key, label in GATED:
         if key not in coefs:
             return [f"no single {label} coefficient (basis {', '.join(coefs)})"]
-        m = coefs[key]["mean"]
-        if not m < 0.0:
-            out.append(f"{label} = {m:+.3g} >= 0")
-    return out
+    return unstable_reasons({k: v["mean"] for k, v in coefs.items()})  # the fit's own gate
 
 
 def admissible_choice(inner: dict[str, float], excluded: dict[str, str]) -> tuple[str, bool]:

@@ -146,6 +146,10 @@ class GPSettings:
     # Cov_beta of trend_fit: wls: iid (sigma-hat^2 (H^T W H)^-1, independent samples) | maneuver
     # (+ a leave-one-maneuver-out jackknife of beta-hat; belief/clustercov.py)
     trend_cov: str = "iid"
+    # trend_fit: wls only where the least-squares trend is an aircraft's: Cm_alpha < 0 and
+    # Cm_qhat < 0 (statically stable, pitch-damped); else the joint trend is kept (a cold fit)
+    # or the start's beta-hat (a refit), and the fit report says why (belief/wlstrend.py)
+    trend_gate: bool = False
     # add dM = M - M0 (M0 the maneuver's trim Mach) to the basis: the speed term Cm_M of the
     # classic equation-error model, prior sd per unit Mach
     trend_mach_increment: bool = False
