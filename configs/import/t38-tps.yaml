@@ -75,10 +75,13 @@ settings:
     # by its own weighted least squares, covariance propagated, the Matern on the residual
     # (belief/wlstrend.py), chosen over the joint fit in 5 of 5 inner selections. Round 5: its
     # covariance with the leave-one-maneuver-out jackknife (belief/clustercov.py), chosen in 3 of
-    # 5 outer folds with the Cm_alpha, Cm_qhat < 0 gate (the joint fit in the other 2).
+    # 5 outer folds with the Cm_alpha, Cm_qhat < 0 gate (the joint fit in the other 2). Round 6:
+    # the gate in every fit (trend_gate): a least-squares trend that is not an aircraft's is
+    # never used, the joint trend kept (on all five events, Cm_qhat = +1.46: the joint trend).
     trend: trim
     trend_fit: wls
     trend_cov: maneuver
+    trend_gate: true
     noise_model: qbar
     noise_qbar_ref_psf: 300.0
     noise_floor_from_trend: true

@@ -68,8 +68,16 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
         fit_seconds=time.perf_counter() - t0,
         profile=settings.profile,
         calibration=calibration,
+        trend_gate_refused=belief.fit_report.get("trend_gate_refused"),
     )
     record = {**dataclasses.asdict(summary), "fitted": now_iso()}
+    if summary.trend_gate_refused is None:
+        del record["trend_gate_refused"]  # fit.yaml as before for every belief without a gate
     sortie.model.save_fit(models, belief, grid, weights, truth, record)
-    sortie.log("fit_baseline", U0=u0, n_train=belief.n, true_rmse=rmse)
+    gate = (
+        {}
+        if summary.trend_gate_refused is None
+        else {"trend_gate_refused": summary.trend_gate_refused}
+    )
+    sortie.log("fit_baseline", U0=u0, n_train=belief.n, true_rmse=rmse, **gate)
     return summary

@@ -24,7 +24,9 @@ def fit_rows(f: FitSummary) -> list[Row]:
         Row("signal var", number(f.signal_variance, ".3g")),
         Row("noise var", number(f.noise_variance, ".3g")),
         Row("profile", f.profile),
-    ]
+        *([] if f.trend_gate_refused is None else [
+            Row("trend", f"least squares refused by gp.trend_gate: {f.trend_gate_refused}")]),
+    ]  # fmt: skip
 
 
 def fit_line(f: FitSummary) -> str:

@@ -23,3 +23,5 @@ class FitSummary:
     fit_seconds: float
     profile: str = "paper"
     calibration: GridCalibration | None = None  # stand-in only
+    # gp.trend_gate refused the least-squares trend (why); absent from fit.yaml when None
+    trend_gate_refused: str | None = None
