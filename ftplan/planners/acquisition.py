@@ -25,6 +25,7 @@ import scipy.linalg as sla
 from ftplan.belief.cholesky import lower_solve
 from ftplan.core.atmosphere import DEG, density_slugft3, dynamic_pressure_psf
 from ftplan.core.errors import ConfigError
+from ftplan.core.threads import one_blas_thread
 from ftplan.planners.candidate_states import candidate_union, reductions
 from ftplan.planners.sparse_wivr import sparse_wivr
 
@@ -150,12 +151,8 @@ def wivr(
     """(dvar (A, N_eval), current posterior variance at the grid (N_eval,)) in one pass; with
     `combine` (T, N_eval) the same for the linear functionals C f(grid) (a program's targets,
     candidate_states.reductions)."""
-    # The one large BLAS-3 step (and the cross-covariance gemm) run at the caller's BLAS
-    # threads: both cores for a plan at the terminal (0.45 -> 0.24 s of a plan at n = 50,000),
-    # one in a campaign worker (campaign/run.py); the per-candidate work on one thread.
-    if getattr(belief, "kind", "exact") == "sparse":  # the SGPR belief (issue 23)
-        return sparse_wivr(belief, trajectories, grid, combine)
-    return _wivr(belief, trajectories, grid, combine)
+    with one_blas_thread():
+        return _wivr(belief, trajectories, grid, combine)
 
 
 def _wivr(
@@ -164,6 +161,8 @@ def _wivr(
     grid: np.ndarray,
     combine: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
+    if getattr(belief, "kind", "exact") == "sparse":  # the SGPR belief (issue 23)
+        return sparse_wivr(belief, trajectories, grid, combine)
     kern = belief.kernel
     chol = belief.cholesky
     zt = belief.train_scaled

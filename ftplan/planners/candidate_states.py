@@ -14,7 +14,6 @@ import scipy.linalg as sla
 
 from ftplan.belief.cholesky import lower_solve
 from ftplan.core.errors import NumericalError
-from ftplan.core.threads import one_blas_thread
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -132,9 +131,8 @@ def reductions(
         s_all -= v.T @ v
 
     dvar = np.empty((len(groups), var_g.size))
-    with one_blas_thread():  # ~40 x 40 Choleskys and skinny gemms: threads only wake up
-        for a, (idx, counts) in enumerate(groups):
-            dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, jitter)
+    for a, (idx, counts) in enumerate(groups):
+        dvar[a] = _candidate_reduction(kern, zu, v, ct, s_all, idx, counts, noise, jitter)
     np.clip(dvar, 0.0, var_g, out=dvar)
     return dvar, var_g
 
