@@ -83,6 +83,18 @@ def test_streaming_update_equals_batch_rebuild(setup, tmp_path):
     assert np.array_equal(m1, m3) and np.array_equal(v1, v3)
     ex.to_npz(tmp_path / "exact.npz")  # an exact file still reads as the exact GP
     assert isinstance(belief_from_npz(tmp_path / "exact.npz"), GPBelief)
+    # stat_a is kept as its upper triangle; a file of the older form (the full stat_a) reads
+    # to the same posterior
+    with np.load(tmp_path / "gp.npz") as d:
+        data = {k: d[k] for k in d.files}
+    m = data["inducing"].shape[0]
+    assert "stat_a" not in data and data["stat_a_upper"].size == m * (m + 1) // 2
+    full = _stat_a(data, m)
+    assert np.array_equal(full, full.T)
+    old = {k: v for k, v in data.items() if k != "stat_a_upper"}
+    np.savez(tmp_path / "old.npz", stat_a=full, **old)
+    m4, v4 = belief_from_npz(tmp_path / "old.npz").predict(grid)
+    assert np.array_equal(m1, m4) and np.array_equal(v1, v4)
 
 
 @pytest.mark.parametrize("noise", [None, 1e-4])
@@ -201,7 +213,7 @@ def _u_from_sparse_file(path, grid_file) -> float:
 
     z = d["inducing"]
     lz = np.linalg.cholesky(k(z, z) + float(d["inducing_jitter"]) * np.eye(z.shape[0]))
-    a = np.eye(z.shape[0]) + d["stat_a"]
+    a = np.eye(z.shape[0]) + _stat_a(d, z.shape[0])
     phi = np.linalg.solve(lz, k(z, g["grid"]))
     var = d["signal_variance"] - (phi * phi).sum(0) + (phi * np.linalg.solve(a, phi)).sum(0)
     return float(g["weights"] @ np.maximum(var, 0.0))
@@ -283,3 +295,10 @@ def test_a_programs_sparse_fit_warm_starts_from_the_prior_sortie(setup):
     assert warm.scaling is prior.scaling and warm.mean is prior.mean
     assert warm.fit_report["iterations"] <= 3 * (gp.refit_max_iterations + 2)  # as a refit
     assert warm.fit_report["iterations"] < cold.fit_report["iterations"]
+
+
+def _stat_a(d, m: int) -> np.ndarray:
+    """stat_a from the file: its row-major upper triangle mirrored (sorties/README.md)."""
+    a = np.zeros((m, m))
+    a[np.triu_indices(m)] = d["stat_a_upper"]
+    return np.triu(a) + np.triu(a, 1).T

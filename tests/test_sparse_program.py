@@ -51,7 +51,7 @@ def _posterior_from_file(path: Path, xs: np.ndarray) -> tuple[np.ndarray, np.nda
     if kind == "sparse":  # A = I + stat_a, mean = m + phi^T A^-1 stat_b, phi = Lz^-1 k(Z, x*)
         z = d["inducing"]
         lz = np.linalg.cholesky(k(z, z) + float(d["inducing_jitter"]) * np.eye(z.shape[0]))
-        a = np.eye(z.shape[0]) + d["stat_a"]
+        a = np.eye(z.shape[0]) + _stat_a(d, z.shape[0])
         phi = np.linalg.solve(lz, k(z, xs))
         mean = prior_mean(xs) + phi.T @ np.linalg.solve(a, d["stat_b"])
         var = s2 - (phi * phi).sum(0) + (phi * np.linalg.solve(a, phi)).sum(0)
@@ -100,3 +100,10 @@ def test_a_program_crossing_the_switch_turns_sparse_and_stays_calibrated(tmp_pat
     # sane calibration on the known truth (0.954 for a calibrated Gaussian), and no fall past
     # the switch beyond a few grid points' weight
     assert min(covs[1:]) >= 0.85 and min(covs[1:]) >= covs[0] - 0.05, covs
+
+
+def _stat_a(d, m: int) -> np.ndarray:
+    """stat_a from the file: its row-major upper triangle mirrored (sorties/README.md)."""
+    a = np.zeros((m, m))
+    a[np.triu_indices(m)] = d["stat_a_upper"]
+    return np.triu(a) + np.triu(a, 1).T

@@ -13,7 +13,8 @@ The sparse model/gp.npz (kind = "sparse") holds what a reader needs to rebuild t
 without the code: the exact GP's keys (x, y, length_scales, signal_variance, noise_variance,
 scale_lower/upper, mean_theta, mean_chord_ft, jitter) plus inducing (M, 8) states Z,
 inducing_jitter j (Lz = chol(K(Z, Z) + j I)), anchors (the grid rows of Z), and the sufficient
-statistics stat_a = beta Phi Phi^T (M, M), stat_b = beta Phi r (M,), stat_phi2, stat_rr,
+statistics stat_a = beta Phi Phi^T (M, M; its upper triangle stat_a_upper, row-major:
+belief/sparse_store.py), stat_b = beta Phi r (M,), stat_phi2, stat_rr,
 stat_n (beta = 1 / noise_variance, Phi = Lz^-1 K(Z, X), r = y - m(X), kernel on scaled inputs).
 Then A = I + stat_a, mean = m(x*) + phi^T A^-1 stat_b, var = k** - |phi|^2 + phi^T A^-1 phi
 with phi = Lz^-1 k(Z, x*). stat_a and stat_b can be rebuilt from x and y (they are, on a refit).
@@ -31,7 +32,8 @@ from ftplan.belief.gp import BeliefFileError, GPBelief
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
-from ftplan.belief.sparse import STATS, SparseGPBelief
+from ftplan.belief.sparse import SparseGPBelief
+from ftplan.belief.sparse_store import STATS, stats_from_arrays
 from ftplan.belief.warp import MachWarp
 from ftplan.core.errors import NumericalError
 
@@ -89,7 +91,8 @@ def belief_from_npz(path: str | Path) -> Belief:
         raise BeliefFileError(f"{path}: cannot read GP belief ({e})") from None
     need = ["x", "y", "length_scales", "signal_variance", "noise_variance", "scale_lower"]
     need += ["scale_upper", "mean_theta", "mean_chord_ft", "jitter", "inducing"]
-    need += ["inducing_jitter", "anchors", *(f"stat_{k}" for k in STATS)]
+    need += ["inducing_jitter", "anchors", *(f"stat_{k}" for k in STATS if k != "a")]
+    need += [] if "stat_a_upper" in data else ["stat_a"]
     missing = [k for k in need if k not in data]
     if missing:
         raise BeliefFileError(f"{path}: not a ftplan sparse belief (missing {', '.join(missing)})")
@@ -106,7 +109,7 @@ def belief_from_npz(path: str | Path) -> Belief:
             inducing=data["inducing"],
             anchors=data["anchors"],
             jitter=tuple(float(v) for v in data["jitter"]),
-            stats={k: data[f"stat_{k}"] for k in STATS},
+            stats=stats_from_arrays(data, int(np.atleast_2d(data["inducing"]).shape[0])),
             inducing_jitter=float(data["inducing_jitter"]),
         )
     except (ValueError, TypeError, IndexError, KeyError, NumericalError) as e:

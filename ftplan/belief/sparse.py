@@ -43,11 +43,10 @@ from ftplan.belief.sparse_inducing import (
     choose_inducing,
     greedy_variance_inducing,
 )
+from ftplan.belief.sparse_store import stats_arrays
 from ftplan.core.errors import NumericalError
 from ftplan.core.fileio import atomic_write_npz_uncompressed
 from ftplan.core.threads import one_blas_thread
-
-STATS = ("a", "b", "phi2", "rr", "n")  # the sufficient statistics a sparse gp.npz keeps
 
 if TYPE_CHECKING:
     from ftplan.belief.gp import GPBelief
@@ -360,7 +359,7 @@ class SparseGPBelief:
             mean_chord_ft=np.float64(self.mean.mean_chord_ft),
             jitter=np.asarray(self.jitter, float), inducing=self.inducing,
             inducing_jitter=np.float64(self.jitter_used), anchors=self.anchors,
-            **{f"stat_{k}": np.asarray(s[k]) for k in STATS}, **warp_arrays(self.scaling),
+            **stats_arrays(s), **warp_arrays(self.scaling),
         )  # fmt: skip
 
     def copy(self) -> SparseGPBelief:
