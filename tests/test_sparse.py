@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from file_reader import posterior_from_file, stat_a
 
 from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief
@@ -89,7 +90,7 @@ def test_streaming_update_equals_batch_rebuild(setup, tmp_path):
         data = {k: d[k] for k in d.files}
     m = data["inducing"].shape[0]
     assert "stat_a" not in data and data["stat_a_upper"].size == m * (m + 1) // 2
-    full = _stat_a(data, m)
+    full = stat_a(data, m)
     assert np.array_equal(full, full.T)
     old = {k: v for k, v in data.items() if k != "stat_a_upper"}
     np.savez(tmp_path / "old.npz", stat_a=full, **old)
@@ -186,36 +187,10 @@ def test_kind_is_validated(gp, match):
 
 
 def _u_from_sparse_file(path, grid_file) -> float:
-    """U from model/gp.npz of kind sparse and grid.npz alone, in plain numpy, by the formulas
-    sorties/README.md gives (an independent reader of the file)."""
+    """U from model/gp.npz of kind sparse and grid.npz alone (the independent reader)."""
     g = np.load(grid_file)
-    d = np.load(path)
-    assert str(d["kind"]) == "sparse"
-    span = d["scale_upper"] - d["scale_lower"]
-    span = np.where(span > 0, span, 1.0)
-
-    def warp(m, b):  # gp.mach_warp: Mach as -ln sqrt(1 - M^2 + b^2), linear past M = 1
-        sub = -0.5 * np.log(np.maximum(1.0 - np.minimum(m, 1.0) ** 2, 0.0) + b * b)
-        return np.where(m <= 1.0, sub, -np.log(b) + (m - 1.0) / (b * b))
-
-    def scaled(x):
-        z = (x - d["scale_lower"]) / span
-        if "mach_warp_floor" in d.files:
-            b = float(d["mach_warp_floor"])
-            lo, hi = warp(d["scale_lower"][0], b), warp(d["scale_upper"][0], b)
-            z[:, 0] = (warp(x[:, 0], b) - lo) / (hi - lo)
-        return z
-
-    def k(a, b):
-        diff = scaled(a)[:, None, :] - scaled(b)[None]
-        r = np.sqrt(((diff / d["length_scales"]) ** 2).sum(-1))
-        return d["signal_variance"] * (1 + np.sqrt(5) * r + 5 / 3 * r * r) * np.exp(-np.sqrt(5) * r)
-
-    z = d["inducing"]
-    lz = np.linalg.cholesky(k(z, z) + float(d["inducing_jitter"]) * np.eye(z.shape[0]))
-    a = np.eye(z.shape[0]) + _stat_a(d, z.shape[0])
-    phi = np.linalg.solve(lz, k(z, g["grid"]))
-    var = d["signal_variance"] - (phi * phi).sum(0) + (phi * np.linalg.solve(a, phi)).sum(0)
+    _, var, kind = posterior_from_file(path, g["grid"])
+    assert kind == "sparse"
     return float(g["weights"] @ np.maximum(var, 0.0))
 
 
@@ -295,10 +270,3 @@ def test_a_programs_sparse_fit_warm_starts_from_the_prior_sortie(setup):
     assert warm.scaling is prior.scaling and warm.mean is prior.mean
     assert warm.fit_report["iterations"] <= 3 * (gp.refit_max_iterations + 2)  # as a refit
     assert warm.fit_report["iterations"] < cold.fit_report["iterations"]
-
-
-def _stat_a(d, m: int) -> np.ndarray:
-    """stat_a from the file: its row-major upper triangle mirrored (sorties/README.md)."""
-    a = np.zeros((m, m))
-    a[np.triu_indices(m)] = d["stat_a_upper"]
-    return np.triu(a) + np.triu(a, 1).T

@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_trend import _data  # the same two-condition synthetic records
 
 from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
@@ -15,26 +16,13 @@ from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.noise import QbarNoise
 from ftplan.belief.scaling import InputScaling
-from ftplan.belief.trend import TrendBasis, TrimTable, trend_coefficients
+from ftplan.belief.trend import TrendBasis, trend_coefficients
 from ftplan.belief.wlstrend import TrendMean, WlsTrend, wls_mean
 from ftplan.core.errors import ConfigError
 from ftplan.settings import load_settings
 
 CHORD = 7.79
 ZERO = MorelliMean((0.0,) * 10, CHORD)
-
-
-def _data(n: int = 60, seed: int = 0) -> tuple[np.ndarray, np.ndarray, TrimTable]:
-    rng = np.random.default_rng(seed)
-    x = np.column_stack([
-        rng.choice([0.5, 0.8], n) + 0.02 * rng.standard_normal(n),  # two conditions
-        np.full(n, 1.1e-3), rng.uniform(200, 400, n), 0.01 * rng.standard_normal(n),
-        rng.uniform(-0.1, 0.1, n), 0.01 * rng.standard_normal(n),
-        rng.uniform(0.0, 0.15, n), rng.uniform(-0.05, 0.02, n),
-    ])  # fmt: skip
-    y = -0.5 * x[:, 6] - 0.6 * x[:, 7] + 0.01 * np.sin(20 * x[:, 6]) + 1e-3 * rng.standard_normal(n)
-    trims = TrimTable(np.array([[0.5, 1.1e-3, 0.05, -0.01], [0.8, 1.1e-3, 0.02, -0.005]]))
-    return x, y, trims
 
 
 def _belief() -> tuple[GPBelief, TrendBasis]:
