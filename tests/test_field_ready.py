@@ -128,20 +128,33 @@ def wait_for(pred, timeout: float = 60.0) -> None:
         time.sleep(0.02)
 
 
+def _sigint_ignored_and_blocked() -> None:
+    """A parent's leftovers (a background job, a launcher): SIGINT ignored and blocked."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGINT])
+
+
 @pytest.mark.parametrize(
-    ("sig", "garbage"),
+    ("sig", "garbage", "parent"),
     [
-        pytest.param(signal.SIGINT, True, marks=pytest.mark.slow, id="SIGINT"),  # the reference
-        pytest.param(signal.SIGTERM, True, id="SIGTERM"),
-        pytest.param(signal.SIGHUP, True, id="SIGHUP"),
-        pytest.param(signal.SIGTERM, False, id="SIGTERM-clean-stream"),  # item 2 alone
+        pytest.param(signal.SIGINT, True, None, marks=pytest.mark.slow, id="SIGINT"),  # reference
+        pytest.param(signal.SIGTERM, True, None, id="SIGTERM"),
+        pytest.param(signal.SIGHUP, True, None, id="SIGHUP"),
+        pytest.param(signal.SIGTERM, False, None, id="SIGTERM-clean-stream"),  # item 2 alone
+        pytest.param(
+            signal.SIGINT,
+            True,
+            _sigint_ignored_and_blocked,
+            id="SIGINT-ignored-and-blocked-by-the-parent",
+        ),  # fmt: skip
     ],
 )
 def test_fly_records_every_frame_among_garbage_and_a_stop_signal_closes_the_card(
-    tmp_path, free_udp_port, sig, garbage
+    tmp_path, free_udp_port, sig, garbage, parent
 ) -> None:
     """Items 1-3 and the done-when lines: nothing aborts the card, every frame is recorded in
-    order, the garbage is counted, and SIGTERM/SIGHUP leave what Ctrl-C (SIGINT) leaves."""
+    order, the garbage is counted, and SIGTERM/SIGHUP leave what Ctrl-C (SIGINT) leaves, also
+    when the parent left SIGINT ignored and blocked."""
     runner = CliRunner()
     sortie = tmp_path / "s"
     assert runner.invoke(app, ["new", str(sortie)]).exit_code == 0
@@ -149,7 +162,7 @@ def test_fly_records_every_frame_among_garbage_and_a_stop_signal_closes_the_card
     fly = subprocess.Popen(
         [sys.executable, "-m", "ftplan.cli", "fly", str(sortie), "--no-tui", "--source",
          "xplane", "--xplane", "11", "--host", LOOP, "--port", str(port), "--duration", "120"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=parent,
     )  # fmt: skip
     csv = sortie / SLOT / "telemetry.csv"
     n = 3 * len(GARBAGE) + 2

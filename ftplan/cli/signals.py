@@ -26,7 +26,8 @@ class StopSignal(KeyboardInterrupt):
 @contextlib.contextmanager
 def stop_signals_as_interrupt() -> Iterator[None]:
     """Inside: the first SIGTERM/SIGHUP raises StopSignal; further ones are ignored while the
-    recording is being saved (SIGKILL still ends the process). Only the main thread can
+    recording is being saved (SIGKILL still ends the process); SIGINT is Ctrl-C's
+    KeyboardInterrupt even if the parent ignored or blocked it. Only the main thread can
     install handlers; elsewhere this does nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -38,8 +39,16 @@ def stop_signals_as_interrupt() -> Iterator[None]:
         raise StopSignal(signum)
 
     previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    # Ctrl-C too, whatever the parent left: a background job or a launcher may start us with
+    # SIGINT ignored (then Python installs no KeyboardInterrupt) or blocked (it would stay
+    # pending), and a recording that Ctrl-C cannot stop runs on to its --duration
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
+    blocked = set(signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT, *STOP_SIGNALS]))
     try:
         yield
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+        if blocked:
+            signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
