@@ -22,6 +22,7 @@ Actions that do not fit the remaining fuel budget are never taken; a node with n
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -45,6 +46,12 @@ if TYPE_CHECKING:
     from ftplan.settings import MCTSSettings, Settings
 
 PROGRESS_EVERY = 10  # simulations between progress callbacks
+
+
+@functools.cache
+def _log_visits(n: int) -> float:
+    """numpy's log of a visit count (what the vectorized UCB1 used), computed once per count."""
+    return float(np.log(n))
 
 
 @dataclass
@@ -128,7 +135,6 @@ class MCTSPlanner(Planner):
     ) -> SearchOutcome:
         rng = np.random.default_rng(self.seed)
         total = self.budget(problem.n_actions)
-        self._log_visits: dict[int, float] = {}
         root = self._node(
             problem, problem.var_root, state.fuel_remaining_lb, state.mach, state.budget_lb
         )
@@ -155,9 +161,7 @@ class MCTSPlanner(Planner):
             return untried[int(rng.integers(0, len(untried)))]
         # UCB1 in Python floats: sqrt, /, * and + are IEEE-rounded as numpy's are, and the log
         # is numpy's own (cached per visit count), so the same bits as the vectorized form
-        log_n = self._log_visits.get(node.visits)
-        if log_n is None:
-            log_n = self._log_visits[node.visits] = float(np.log(node.visits))
+        log_n = _log_visits(node.visits)
         c, q = m.exploration, node.q_e
         best, choice = -math.inf, 0
         for i in range(k):
