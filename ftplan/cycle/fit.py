@@ -70,14 +70,11 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
         calibration=calibration,
         trend_gate_refused=belief.fit_report.get("trend_gate_refused"),
     )
+    # fit.yaml and the event as before for every belief without a refused trend (gp.trend_gate)
+    gate = {k: v for k, v in belief.fit_report.items() if k == "trend_gate_refused"}
     record = {**dataclasses.asdict(summary), "fitted": now_iso()}
-    if summary.trend_gate_refused is None:
-        del record["trend_gate_refused"]  # fit.yaml as before for every belief without a gate
+    if not gate:
+        del record["trend_gate_refused"]
     sortie.model.save_fit(models, belief, grid, weights, truth, record)
-    gate = (
-        {}
-        if summary.trend_gate_refused is None
-        else {"trend_gate_refused": summary.trend_gate_refused}
-    )
     sortie.log("fit_baseline", U0=u0, n_train=belief.n, true_rmse=rmse, **gate)
     return summary
