@@ -65,6 +65,18 @@ def test_kernel_term_equals_explicit_basis_posterior() -> None:
     np.testing.assert_allclose(bcov, np.linalg.inv(a), rtol=1e-5, atol=1e-12)
 
 
+def check_mean_slope(gp, x0: np.ndarray, slope: np.ndarray, d: int):
+    """The posterior mean's central difference along state d (step 1e-6 of its span) against
+    slope (len(x0),); returns (eps, hi, lo), the step and the shifted states."""
+    eps = 1e-6 * gp.scaling.span[d]
+    hi, lo = x0.copy(), x0.copy()
+    hi[:, d] += eps
+    lo[:, d] -= eps
+    fd = (gp.predict(hi)[0] - gp.predict(lo)[0]) / (2 * eps)
+    np.testing.assert_allclose(slope, fd, rtol=1e-4, atol=1e-7)
+    return eps, hi, lo
+
+
 def test_derivatives_match_finite_differences_of_the_posterior() -> None:
     x, y, trims = _data()
     gp, _, _ = _belief(x, y, trims, mach_terms=True)
@@ -72,12 +84,7 @@ def test_derivatives_match_finite_differences_of_the_posterior() -> None:
     dims = [6, 7, 4, 0]
     g, v = posterior_gradient(gp, x0, dims)
     for j, d in enumerate(dims):
-        eps = 1e-6 * gp.scaling.span[d]
-        hi, lo = x0.copy(), x0.copy()
-        hi[:, d] += eps
-        lo[:, d] -= eps
-        fd = (gp.predict(hi)[0] - gp.predict(lo)[0]) / (2 * eps)
-        np.testing.assert_allclose(g[:, j], fd, rtol=1e-4, atol=1e-7)
+        eps, hi, lo = check_mean_slope(gp, x0, g[:, j], d)
         # variance of the divided difference from the joint posterior covariance (a wider
         # step: the difference of covariances cancels to rounding at 1e-6)
         eps = 1e-3 * gp.scaling.span[d]

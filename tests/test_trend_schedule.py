@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_trend import check_mean_slope
 
 from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief
@@ -85,12 +86,7 @@ def test_posterior_gradient_matches_finite_differences(qs: bool, dm: bool) -> No
     dims = [6, 7, 4, 0]
     g, _ = posterior_gradient(gp, x0, dims)
     for j, d in enumerate(dims):
-        eps = 1e-6 * scaling.span[d]
-        hi, lo = x0.copy(), x0.copy()
-        hi[:, d] += eps
-        lo[:, d] -= eps
-        fd = (gp.predict(hi)[0] - gp.predict(lo)[0]) / (2 * eps)
-        np.testing.assert_allclose(g[:, j], fd, rtol=1e-4, atol=1e-7)
+        check_mean_slope(gp, x0, g[:, j], d)
 
 
 def test_npz_round_trip_keeps_the_schedule_basis(tmp_path) -> None:

@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_trend import _data  # the same two-condition synthetic records
+from test_trend import _data, check_mean_slope  # the same synthetic records and slope check
 
 from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
@@ -91,12 +91,7 @@ def test_gradient_mean_and_variance() -> None:
     h = basis.features(gp.x)
     t = gp.mean.trend
     for j, d in enumerate(dims):
-        eps = 1e-6 * gp.scaling.span[d]
-        hi, lo = x0.copy(), x0.copy()
-        hi[:, d] += eps
-        lo[:, d] -= eps
-        fd = (gp.predict(hi)[0] - gp.predict(lo)[0]) / (2 * eps)
-        np.testing.assert_allclose(g[:, j], fd, rtol=1e-4, atol=1e-7)
+        eps, hi, lo = check_mean_slope(gp, x0, g[:, j], d)
         # r_d = dh*/dx - H^T K^-1 dk*/dx, dk*/dx by central differences of the kernel itself
         dk = gp.kernel(z, gp.scaling.transform(hi)) - gp.kernel(z, gp.scaling.transform(lo))
         r = basis.gradient(x0, d) - (np.linalg.solve(ky, dk / (2 * eps))).T @ h
