@@ -87,6 +87,10 @@ gp:                                # Sec. IV-C
   inducing_points: 1000
   mach_warp: prandtl_glauert       # Mach seen as log(1/beta), beta floored (paper: none; issue 22)
   mach_warp_floor: 0.4
+  # a broad part of the Matern at broad_scale times its length scales, its amplitude fitted
+  # after the hyperparameters (belief/kernel.py, belief/broad.py; paper: none)
+  broad: fitted
+  broad_scale: 5.0
 
 lift_model:                        # Appendix A
   mach_transition: 1.0             # M_t

@@ -27,10 +27,16 @@ def posterior_from_file(path: Path, xs: np.ndarray) -> tuple[np.ndarray, np.ndar
             z[:, 0] = (warp(x[:, 0], b) - lo) / (hi - lo)
         return z
 
-    def k(a, b):  # Matern 5/2 ARD on the scaled inputs
+    kappa = float(d["broad_ratio"]) if "broad_ratio" in d.files else 0.0  # gp.broad
+    rho = float(d["broad_scale"]) if "broad_scale" in d.files else 1.0
+
+    def m52(r):
+        return (1 + np.sqrt(5) * r + 5 / 3 * r * r) * np.exp(-np.sqrt(5) * r)
+
+    def k(a, b):  # Matern 5/2 ARD on the scaled inputs, plus kappa of it at rho x the scales
         diff = scaled(a)[:, None, :] - scaled(b)[None]
         r = np.sqrt(((diff / d["length_scales"]) ** 2).sum(-1))
-        return d["signal_variance"] * (1 + np.sqrt(5) * r + 5 / 3 * r * r) * np.exp(-np.sqrt(5) * r)
+        return d["signal_variance"] * (m52(r) + kappa * m52(r / rho))
 
     def prior_mean(x):  # Morelli's model (paper eq. morelli), V = sqrt(2 qbar / rho)
         a, de, v = x[:, 6], x[:, 7], np.sqrt(2 * x[:, 2] / x[:, 1])
@@ -38,7 +44,7 @@ def posterior_from_file(path: Path, xs: np.ndarray) -> tuple[np.ndarray, np.ndar
         f = [np.ones_like(a), a, qt, de, a * qt, a * a * qt, a * a * de, a**3 * qt, a**3 * de, a**4]
         return np.column_stack(f) @ d["mean_theta"]
 
-    s2 = float(d["signal_variance"])
+    s2 = float(d["signal_variance"]) * (1.0 + kappa)  # k(x, x)
     if kind == "sparse":  # A = I + stat_a, mean = m + phi^T A^-1 stat_b, phi = Lz^-1 k(Z, x*)
         z = d["inducing"]
         lz = np.linalg.cholesky(k(z, z) + float(d["inducing_jitter"]) * np.eye(z.shape[0]))

@@ -226,7 +226,10 @@ def test_a_sortie_crosses_the_switch_and_streams(tmp_path, ftplan_settings):
         belief = sortie.model.load().belief
         kinds.append(type(belief).__name__)
         grid_file = sortie.model.dir / "grid.npz"
-        assert pytest.approx(_u_from_sparse_file(sortie.model.dir / "gp.npz", grid_file)) == d.U
+        # 1e-5: with gp.broad's large smooth part K(Z, Z) is ~50x worse conditioned, and the
+        # reader's LU solves and ftplan's triangular ones then agree to ~1e-6 on U
+        u_file = _u_from_sparse_file(sortie.model.dir / "gp.npz", grid_file)
+        assert u_file == pytest.approx(d.U, rel=1e-5)
         assert d.calibration is not None and 0 <= d.calibration.coverage_2sigma <= 1
     assert kinds == ["SparseGPBelief"] * 3
     assert belief.n == d.n_train and belief.m == 420

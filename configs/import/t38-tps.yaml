@@ -86,10 +86,11 @@ settings:
     noise_qbar_ref_psf: 300.0
     noise_floor_from_trend: true
     train_stride: 5
-    # the stand-in's Mach warp and noise floor (issue 22) are not validated on these events:
-    # the T-38 keeps the values its validation was measured with
+    # the stand-in's Mach warp, noise floor and broad kernel part (issue 22) are not validated
+    # on these events: the T-38 keeps the values its validation was measured with
     mach_warp: none
     noise_variance_floor: 1.0e-6
+    broad: none
   reward:
     mach_min: 0.4
     mach_max: 0.95

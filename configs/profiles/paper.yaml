@@ -24,6 +24,7 @@ gp:                                # Sec. IV-C
   refit_growth: 0.0
   noise_variance_floor: 1.0e-6     # unused with fit_noise: false; kept at its old value
   mach_warp: none                  # Mach as it is
+  broad: none                      # the Matern alone
 mcts:                              # Sec. III, IV-D
   depth: 2
   simulations: 0                   # m = 5 |A| = 680

@@ -100,7 +100,7 @@ def _kernel_gradient(belief: GPBelief, zs: np.ndarray, dims: list[int]) -> np.nd
     ls = kern.length_scales
     diff = zs[None, :, :] - belief.train_scaled[:, None, :]  # (n, m, D)
     r = np.sqrt(np.einsum("nmd,nmd->nm", diff / ls, diff / ls))
-    g = -(5.0 / 3.0) * kern.signal_variance * (1.0 + _SQRT5 * r) * np.exp(-_SQRT5 * r)
+    g = kern.slope(r)  # the Matern's, with its broad part (belief/kernel.py)
     b = np.stack([g * diff[:, :, d] / ls[d] ** 2 for d in dims])
     if isinstance(kern, TrendKernel):  # + d/dz h(x)^T B h(X_i) (belief/trend.py)
         b += np.stack([kern.gradient_cross(zs, belief.train_scaled, d) for d in dims])
@@ -128,7 +128,7 @@ def posterior_gradient(
     if belief.scaling.mach_warp is not None and 0 in idx:  # dz/dM is not 1 / span there
         raise ValueError("Mach derivatives of a belief with gp.mach_warp are not implemented")
     span = belief.scaling.span[idx]
-    prior = (5.0 / 3.0) * belief.kernel.signal_variance / belief.kernel.length_scales[idx] ** 2
+    prior = belief.kernel.slope_prior / belief.kernel.length_scales[idx] ** 2
     trend = belief.kernel if isinstance(belief.kernel, TrendKernel) else None
     mean = mean_gradient(belief.mean, xs)[:, idx]
     var = np.empty_like(mean)

@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
+from ftplan.belief.broad import exact_evidence, fit_broad_ratio
 from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
-from ftplan.belief.kernel import Matern52ARD
+from ftplan.belief.kernel import Matern52ARD, broad_arrays, kernel_from_npz
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.noise import (
     QbarNoise,
@@ -150,7 +151,14 @@ class GPBelief:
             gp = with_floor(gp, trend_residual_variance(trend, z, resid, scale))
         extra = None if trend is None else trend.trend_cov(z)  # the integrated-out trend
         ls, s2, sn2, report = fit_hyperparameters(z, resid, gp, start, extra, scale)
-        kernel = Matern52ARD(ls, s2)
+        kappa = 0.0
+        if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
+            evidence = exact_evidence(
+                z, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, extra, scale
+            )
+            kappa, gain = fit_broad_ratio(evidence)
+            report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
+        kernel = Matern52ARD(ls, s2, kappa, gp.broad_scale)
         belief = cls(
             x,
             y,
@@ -315,6 +323,7 @@ class GPBelief:
                     mean_chord_ft=np.float64(self.mean.mean_chord_ft),
                     jitter=np.asarray(self.jitter, float),
                     **extra_arrays(self.kernel, self.noise_model, self.mean),
+                    **broad_arrays(self.kernel),
                     **warp_arrays(self.scaling),
                 )
                 f.flush()
@@ -354,7 +363,7 @@ class GPBelief:
             warp = data.get("mach_warp_floor")  # absent: no warp (files before issue 22)
             warp = None if warp is None else MachWarp(float(warp))
             scaling = InputScaling(data["scale_lower"], data["scale_upper"], warp)
-            base = Matern52ARD(data["length_scales"], float(data["signal_variance"]))
+            base = kernel_from_npz(data)
             chord = float(data["mean_chord_ft"])
             kernel, noise, wls = kernel_from_arrays(data, base, scaling, chord)
             mean = MorelliMean(tuple(float(v) for v in data["mean_theta"]), chord)

@@ -78,11 +78,14 @@ def log_marginal_likelihood_and_grad(
     jitter: float = 0.0,
     extra: np.ndarray | None = None,
     noise_scale: np.ndarray | None = None,
+    broad: tuple[float, float] = (0.0, 5.0),
 ) -> tuple[float, np.ndarray]:
     """log p(y | theta) and its gradient in theta (noise fitted iff `noise` is None, else held).
 
     extra: a fixed covariance added to K (no hyperparameters: the integrated-out trend);
-    noise_scale: K's noise diagonal is sn2 noise_scale_i, so dK / d log sn2 = sn2 diag(scale).
+    noise_scale: K's noise diagonal is sn2 noise_scale_i, so dK / d log sn2 = sn2 diag(scale);
+    broad: the kernel's (kappa, rho) (belief/kernel.py): K = s2 [m(r) + kappa m(r / rho)], so
+    dK / d log s2 is still K and the length-scale term gains kappa / rho^2 of the broad slope.
 
     Raises np.linalg.LinAlgError if K is not positive definite.
     """
@@ -101,11 +104,23 @@ def log_marginal_likelihood_and_grad(
     np.sqrt(r5, out=r5)
     e = np.negative(r5)
     np.exp(e, out=e)
+    kappa, rho = broad
+    if kappa > 0:  # the broad part at r / rho: its value, and its share of the slope below
+        rb = r5 * (1.0 / rho)
+        eb = np.exp(-rb)
+        kb = (1.0 + rb + rb * rb / 3.0) * eb
+        kb *= kappa * h.signal_variance
+        gb = (1.0 + rb) * eb
+        gb *= h.signal_variance * (5.0 / 3.0) * kappa / rho**2
+        del rb, eb
     kf = np.multiply(d2, 5.0 / 3.0, out=d2)  # d2 is not needed again
     kf += r5
     kf += 1.0
     kf *= e
     kf *= h.signal_variance
+    if kappa > 0:
+        kf += kb
+        del kb
     k = kf.copy()
     if extra is not None:
         k += extra
@@ -127,6 +142,9 @@ def log_marginal_likelihood_and_grad(
     r5 += 1.0
     r5 *= e
     r5 *= h.signal_variance * (5.0 / 3.0)
+    if kappa > 0:
+        r5 += gb
+        del gb
     m = np.multiply(r5, w, out=r5)  # W o G
     rows = m.sum(1)
     g_ls = (zs * zs * rows[:, None]).sum(0) - (zs * (m @ zs)).sum(0)  # 1/2 * 2 (symmetric M)

@@ -2,11 +2,21 @@
 
 k(x, x') = s2 (1 + sqrt5 r + 5/3 r^2) exp(-sqrt5 r), r = ||(x - x') / l||. Inputs are the
 already-scaled [0, 1] states (see scaling.InputScaling).
+
+With a broad part (gp.broad_ratio kappa > 0, gp.broad_scale rho; issue 22) the covariance is
+that plus kappa times the same Matern with every length scale rho times as long:
+
+    k(x, x') = s2 [m(r) + kappa m(r / rho)],  m(r) = (1 + sqrt5 r + 5/3 r^2) exp(-sqrt5 r).
+
+The broad part is a smooth, large-amplitude correction to the prior mean (the A-7 Morelli
+model is not the F-16's), its uncertainty integrated out like a trend's: where the flights have
+not been, sigma grows with the distance at both scales, not only at the fine one. kappa and rho
+are shape, not fitted (both parts scale with s2, so the fit's parameters are unchanged).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,10 +25,18 @@ _SQRT5 = float(np.sqrt(5.0))
 _BLOCK_ELEMENTS = 32_768  # elementwise passes in blocks of ~256 kB (L2-resident)
 
 
+def matern52(d2: np.ndarray) -> np.ndarray:
+    """m(r) at r^2 = d2 (a new array; the plain expression, for the broad part and oracles)."""
+    r5 = np.sqrt(5.0 * d2)
+    return (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5)
+
+
 @dataclass(frozen=True)
 class Matern52ARD:
     length_scales: np.ndarray  # (d,), in scaled input units
     signal_variance: float = 1.0
+    broad_ratio: float = 0.0  # kappa: the broad part's variance over s2 (0: none, the paper)
+    broad_scale: float = 5.0  # rho: its length scales over the fine ones
 
     def __post_init__(self) -> None:
         ls = np.asarray(self.length_scales, float).ravel()
@@ -27,6 +45,35 @@ class Matern52ARD:
         object.__setattr__(self, "length_scales", ls)
         if not (np.isfinite(self.signal_variance) and self.signal_variance > 0):
             raise ValueError("signal variance must be positive and finite")
+        if not (np.isfinite(self.broad_ratio) and self.broad_ratio >= 0):
+            raise ValueError("broad ratio must be finite and >= 0")
+        if not (np.isfinite(self.broad_scale) and self.broad_scale > 0):
+            raise ValueError("broad scale must be positive and finite")
+
+    @property
+    def prior_variance(self) -> float:
+        """k(x, x): s2 (1 + kappa)."""
+        return self.signal_variance * (1.0 + self.broad_ratio)
+
+    def slope(self, r: np.ndarray) -> np.ndarray:
+        """g(r) with d k(z, z') / d z_d = g(r) (z_d - z'_d) / l_d^2 (a new array):
+        -(5/3) s2 [(1 + sqrt5 r) e^-sqrt5 r + kappa / rho^2 (1 + sqrt5 r / rho) e^-sqrt5 r/rho];
+        -g(r) (dz_d / l_d)^2 is dk / d log l_d (belief/hyper.py)."""
+        g = (1.0 + _SQRT5 * r) * np.exp(-_SQRT5 * r)
+        if self.broad_ratio > 0:
+            rb = r / self.broad_scale
+            g += (
+                (self.broad_ratio / self.broad_scale**2)
+                * (1.0 + _SQRT5 * rb)
+                * np.exp(-_SQRT5 * rb)
+            )
+        g *= -(5.0 / 3.0) * self.signal_variance
+        return g
+
+    @property
+    def slope_prior(self) -> float:
+        """-g(0) = (5/3) s2 (1 + kappa / rho^2): the prior variance of dk/dz_d is this / l_d^2."""
+        return (5.0 / 3.0) * self.signal_variance * (1.0 + self.broad_ratio / self.broad_scale**2)
 
     def _sq_dist(
         self, a: np.ndarray, b: np.ndarray, then: Callable[[np.ndarray], object] | None = None
@@ -76,11 +123,37 @@ class Matern52ARD:
         a = np.atleast_2d(np.asarray(a, float))
         bb = a if b is None else np.atleast_2d(np.asarray(b, float))
         s2 = self.signal_variance
-        k = self._sq_dist(a, bb, then=lambda blk: self._matern(blk, s2))  # one trip through memory
+        if self.broad_ratio > 0:
+            k = self._sq_dist(a, bb, then=self._two_scale)
+        else:
+            k = self._sq_dist(a, bb, then=lambda blk: self._matern(blk, s2))  # one memory trip
         if b is None:
-            np.fill_diagonal(k, self.signal_variance)  # exact r = 0 on the diagonal
+            np.fill_diagonal(k, self.prior_variance)  # exact r = 0 on the diagonal
         return k
 
+    def _two_scale(self, blk: np.ndarray) -> None:
+        """s2 [m(r) + kappa m(r / rho)] in place over one block of squared distances."""
+        broad = matern52(blk * (1.0 / self.broad_scale**2))
+        broad *= self.broad_ratio * self.signal_variance
+        self._matern(blk, self.signal_variance)
+        blk += broad
+
     def diag(self, a: np.ndarray) -> np.ndarray:
-        """k(x, x) for each row: the signal variance (stationary kernel)."""
-        return np.full(np.atleast_2d(a).shape[0], self.signal_variance)
+        """k(x, x) for each row: s2 (1 + kappa) (stationary kernel)."""
+        return np.full(np.atleast_2d(a).shape[0], self.prior_variance)
+
+
+def broad_arrays(kernel: object) -> dict[str, np.ndarray]:
+    """gp.npz's record of the broad part (none when off: such files read as before)."""
+    base = getattr(kernel, "base", kernel)  # a TrendKernel's Matern (belief/trend.py)
+    ratio = float(getattr(base, "broad_ratio", 0.0))
+    if ratio <= 0:
+        return {}
+    return {"broad_ratio": np.float64(ratio), "broad_scale": np.float64(base.broad_scale)}
+
+
+def kernel_from_npz(data: Mapping[str, np.ndarray]) -> Matern52ARD:
+    """The Matern of a gp.npz (either kind); no broad_* keys: none (files before issue 22's)."""
+    ratio = float(data["broad_ratio"]) if "broad_ratio" in data else 0.0
+    scale = float(data["broad_scale"]) if "broad_scale" in data else 5.0
+    return Matern52ARD(data["length_scales"], float(data["signal_variance"]), ratio, scale)

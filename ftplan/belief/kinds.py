@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ftplan.belief.gp import BeliefFileError, GPBelief
-from ftplan.belief.kernel import Matern52ARD
+from ftplan.belief.kernel import Matern52ARD, kernel_from_npz
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
 from ftplan.belief.sparse import SparseGPBelief
@@ -100,7 +100,7 @@ def belief_from_npz(path: str | Path) -> Belief:
         return SparseGPBelief(
             data["x"],
             data["y"],
-            kernel=Matern52ARD(data["length_scales"], float(data["signal_variance"])),
+            kernel=kernel_from_npz(data),
             mean=MorelliMean(
                 tuple(float(v) for v in data["mean_theta"]), float(data["mean_chord_ft"])
             ),

@@ -31,10 +31,11 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import blas, lapack
 
+from ftplan.belief.broad import fit_broad_ratio, sparse_evidence
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.gp import NPZ_FORMAT, warp_arrays
-from ftplan.belief.kernel import Matern52ARD
+from ftplan.belief.kernel import Matern52ARD, broad_arrays
 from ftplan.belief.mean import MorelliMean
 from ftplan.belief.scaling import InputScaling
 from ftplan.belief.sparse_bound import collapsed_bound_and_grad, inducing_cholesky
@@ -163,7 +164,12 @@ class SparseGPBelief:
         z_fit = zf[choose_inducing(zf, zf[:0], min(gp.inducing_points, zf.shape[0]), ls0)]
         evidence = functools.partial(collapsed_bound_and_grad, inducing=z_fit)
         ls, s2, sn2, report = fit_hyperparameters(zf, resid, gp, start, evidence=evidence)
-        kernel = Matern52ARD(ls, s2)
+        kappa = 0.0
+        if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
+            bound = sparse_evidence(zf, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, z_fit)
+            kappa, gain = fit_broad_ratio(bound)
+            report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
+        kernel = Matern52ARD(ls, s2, kappa, gp.broad_scale)
         inducing = cls._inducing(x, anchors, scaling, gp.inducing_points, kernel)  # on the new
         belief = cls(
             x, y, kernel=kernel, mean=mean, noise_variance=sn2, scaling=scaling,
@@ -325,7 +331,7 @@ class SparseGPBelief:
             - np.log(np.diag(self._la)).sum()
             - 0.5 * beta * float(s["rr"])
             + 0.5 * float(s["b"] @ self._aw)
-            - 0.5 * beta * (n * self.kernel.signal_variance - float(s["phi2"]))
+            - 0.5 * beta * (n * self.kernel.prior_variance - float(s["phi2"]))
         )
 
     def add_data(self, x: np.ndarray, y: np.ndarray) -> SparseGPBelief:
@@ -359,7 +365,7 @@ class SparseGPBelief:
             mean_chord_ft=np.float64(self.mean.mean_chord_ft),
             jitter=np.asarray(self.jitter, float), inducing=self.inducing,
             inducing_jitter=np.float64(self.jitter_used), anchors=self.anchors,
-            **stats_arrays(s), **warp_arrays(self.scaling),
+            **stats_arrays(s), **warp_arrays(self.scaling), **broad_arrays(self.kernel),
         )  # fmt: skip
 
     def copy(self) -> SparseGPBelief:
@@ -380,15 +386,14 @@ class SparseGPBelief:
         xs = np.atleast_2d(np.asarray(states, float))
         kern, ls = self.kernel, self.kernel.length_scales
         span = self.scaling.span[idx]
-        prior = (5.0 / 3.0) * kern.signal_variance / ls[idx] ** 2
+        prior = kern.slope_prior / ls[idx] ** 2
         mean = mean_gradient(self.mean, xs)[:, idx]
         var = np.empty_like(mean)
         for lo in range(0, xs.shape[0], 256):
             zs = self.scaled(xs[lo : lo + 256])
             diff = zs[None, :, :] - self._zu[:, None, :]  # (M, b, D)
             r = np.sqrt(np.einsum("nmd,nmd->nm", diff / ls, diff / ls))
-            g = -(5.0 / 3.0) * kern.signal_variance * (1.0 + np.sqrt(5.0) * r)
-            g *= np.exp(-np.sqrt(5.0) * r)
+            g = kern.slope(r)  # with the broad part (belief/kernel.py)
             for j, d in enumerate(idx):
                 b = g * diff[:, :, d] / ls[d] ** 2  # d k(z*, Z) / d z*_d  (M, b)
                 mean[lo : lo + 256, j] += (b.T @ self._alpha) / span[j]

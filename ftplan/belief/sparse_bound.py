@@ -33,15 +33,24 @@ _SQRT5 = math.sqrt(5.0)
 _COLUMNS = 4096  # data columns per block
 
 
-def _matern_parts(a: np.ndarray, b: np.ndarray, s2: float) -> tuple[np.ndarray, np.ndarray]:
+def _matern_parts(
+    a: np.ndarray, b: np.ndarray, s2: float, broad: tuple[float, float] = (0.0, 5.0)
+) -> tuple[np.ndarray, np.ndarray]:
     """(K, E) between length-scaled a and b: K = s2 k52(r), E = s2 (5/3)(1 + sqrt5 r) e^-sqrt5r
-    (so dK/d log l_k = E o (a_k - b_k)^2)."""
+    (so dK/d log l_k = E o (a_k - b_k)^2); with the broad part (kappa, rho) of belief/kernel.py
+    K gains s2 kappa k52(r / rho) and E its kappa / rho^2 share."""
     d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * (a @ b.T)
     np.maximum(d2, 0.0, out=d2)
     r5 = np.sqrt(5.0 * d2)
     e = np.exp(-r5)
     k = s2 * (1.0 + r5 + (5.0 / 3.0) * d2) * e
     g = s2 * (5.0 / 3.0) * (1.0 + r5) * e
+    kappa, rho = broad
+    if kappa > 0:
+        rb = r5 / rho
+        eb = np.exp(-rb)
+        k += s2 * kappa * (1.0 + rb + rb * rb / 3.0) * eb
+        g += s2 * (5.0 / 3.0) * (kappa / rho**2) * (1.0 + rb) * eb
     return k, g
 
 
@@ -76,17 +85,20 @@ def collapsed_bound_and_grad(
     *,
     inducing: np.ndarray,
     with_grad: bool = True,
+    broad: tuple[float, float] = (0.0, 5.0),
 ) -> tuple[float, np.ndarray]:
     """F(theta) and dF/dtheta; theta = [log l, log s2, (log sigma_n^2)] as belief/hyper.py, z the
     scaled fitting inputs, inducing the scaled Z. `jitter` is relative to s2 (added to Kuu).
+    broad: the kernel's (kappa, rho) (belief/kernel.py); dK/d log s2 is still K.
     Raises np.linalg.LinAlgError where Kuu or A is not positive definite."""
     n, d = z.shape
     h = _unpack(theta, d, noise)
     ls, s2, beta = h.length_scales, h.signal_variance, 1.0 / h.noise_variance
     zu = inducing / ls
     m = zu.shape[0]
-    kuu, euu = _matern_parts(zu, zu, s2)
-    np.fill_diagonal(kuu, s2)
+    kuu, euu = _matern_parts(zu, zu, s2, broad)
+    s2_total = s2 * (1.0 + broad[0])  # k(x, x)
+    np.fill_diagonal(kuu, s2_total)
     lz = sla.cholesky(kuu + jitter * s2 * np.eye(m), lower=True, check_finite=False)
     blocks = []
     ppt = np.zeros((m, m))
@@ -94,7 +106,7 @@ def collapsed_bound_and_grad(
     phi_f2 = 0.0
     for lo in range(0, n, _COLUMNS):
         zf = z[lo : lo + _COLUMNS] / ls
-        kuf, euf = _matern_parts(zu, zf, s2)
+        kuf, euf = _matern_parts(zu, zf, s2, broad)
         phi = sla.solve_triangular(lz, kuf, lower=True, check_finite=False)
         ppt += phi @ phi.T
         pr += phi @ resid[lo : lo + _COLUMNS]
@@ -105,7 +117,7 @@ def collapsed_bound_and_grad(
     b = beta * pr
     a = sla.cho_solve((la, True), b, check_finite=False)
     rr = float(resid @ resid)
-    trace = n * s2 - phi_f2
+    trace = n * s2_total - phi_f2
     f = (
         -0.5 * n * math.log(2.0 * math.pi)
         + 0.5 * n * math.log(beta)
@@ -126,7 +138,7 @@ def collapsed_bound_and_grad(
     fit_err2 = 0.0
     for lo, zf, kuf, euf, phi in blocks:
         if kuf is None:
-            kuf, euf = _matern_parts(zu, zf, s2)
+            kuf, euf = _matern_parts(zu, zf, s2, broad)
             phi = sla.solve_triangular(lz, kuf, lower=True, check_finite=False)
         e_r = resid[lo : lo + _COLUMNS] - phi.T @ a
         fit_err2 += float(e_r @ e_r)
@@ -141,7 +153,7 @@ def collapsed_bound_and_grad(
     g_ls += _ls_grad(guu * euu, zu, zu)
     # the jitter is relative to s2, so d Kuu / d log s2 = Kuu + j s2 I
     g_s2 += float(np.einsum("ij,ij->", guu, kuu)) + jitter * s2 * float(np.trace(guu))
-    g_s2 -= 0.5 * beta * n * s2
+    g_s2 -= 0.5 * beta * n * s2_total
     grad = [*g_ls, g_s2]
     if noise is None:
         df_dbeta = (

@@ -56,7 +56,7 @@ def greedy_variance_inducing(
         return np.zeros(0, dtype=np.int64)
     pool_idx = fit_subset(z.shape[0], _PIVOT_POOL)
     pool = z[pool_idx]
-    s2 = kernel.signal_variance
+    s2 = kernel.prior_variance  # k(x, x)
     resid = np.full(pool.shape[0], s2)
     rows = np.zeros((anchors.shape[0] + need, pool.shape[0]))  # L^T, one row per pivot
     j = anchors.shape[0]

@@ -215,6 +215,17 @@ class TrendKernel:
     def signal_variance(self) -> float:
         return self.base.signal_variance
 
+    @property
+    def prior_variance(self) -> float:
+        return self.base.prior_variance
+
+    def slope(self, r: np.ndarray) -> np.ndarray:
+        return self.base.slope(r)
+
+    @property
+    def slope_prior(self) -> float:
+        return self.base.slope_prior
+
     def with_base(self, base: Matern52ARD) -> TrendKernel:
         return TrendKernel(base, self.basis, self.prior_sd, self.scaling)
 

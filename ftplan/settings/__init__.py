@@ -34,6 +34,7 @@ from ftplan.settings.typedyaml import (
 )
 from ftplan.settings.types import (
     BASE_PROFILE,
+    GP_BROADS,
     GP_NOISE_MODELS,
     GP_OPTIMIZERS,
     GP_REFITS,
@@ -66,6 +67,7 @@ __all__ = [
     "CONFIG_DIR",
     "DEFAULT_CONFIG",
     "DEFAULT_PROFILE",
+    "GP_BROADS",
     "GP_NOISE_MODELS",
     "GP_TREND_COVS",
     "GP_TREND_FITS",

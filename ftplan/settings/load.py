@@ -20,6 +20,7 @@ from ftplan.settings.aircraft import Envelope, PitchAuthority
 from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints
 from ftplan.settings.types import (
+    GP_BROADS,
     GP_KINDS,
     GP_MACH_WARPS,
     GP_NOISE_MODELS,
@@ -250,6 +251,7 @@ def _check_semantics(s: Settings, file: str) -> None:
         ("trend_fit", GP_TREND_FITS),
         ("trend_cov", GP_TREND_COVS),
         ("mach_warp", GP_MACH_WARPS),
+        ("broad", GP_BROADS),
     ):
         if getattr(s.gp, key) not in allowed:
             raise ConfigError(f"{file}: gp.{key}: one of {', '.join(allowed)}")

@@ -87,6 +87,7 @@ GP_OPTIMIZERS = ("nelder-mead", "map-lbfgsb")
 GP_KINDS = ("exact", "sparse")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
+GP_BROADS = ("none", "fitted")  # belief/broad.py
 GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 GP_TREND_FITS = ("joint", "wls")  # belief/trend.py (joint), belief/wlstrend.py (wls)
@@ -131,6 +132,12 @@ class GPSettings:
     # every update); in between the posterior is conditioned exactly with the hyperparameters
     # held (issue 9: a refit is O(n^3) per L-BFGS-B evaluation, a block update O(n^2 m)).
     refit_growth: float = field(default=0.0, metadata=value_range(0.0, 10.0))
+    # ftplan (issue 22): a broad part of the Matern, s2 [m(r) + kappa m(r / rho)] with rho =
+    # broad_scale (belief/kernel.py): a smooth correction to the prior mean with its
+    # uncertainty. none (the paper) | fitted: kappa by the evidence with the fine Matern held,
+    # after the hyperparameter fit (belief/broad.py)
+    broad: str = "none"
+    broad_scale: float = field(default=5.0, metadata=value_range(1.0, 100.0))
     # ftplan (issue 22): explicit-basis trend integrated out as a kernel term (belief/trend.py):
     # none | trim (d_alpha, d_de, qhat from each maneuver's trim) | trim_mach (also x (M - 0.7))
     # | trim_qs (d_alpha, d_de - s d_alpha, qhat; s the maneuver's elevator schedule)

@@ -1,0 +1,98 @@
+"""The broad part's amplitude (gp.broad: fitted; the kernel in belief/kernel.py): a second,
+one-dimensional stage after the hyperparameter fit, by the evidence with the fine Matern held.
+
+    k(x, x') = s2 [m(r) + kappa m(r / rho)],  rho = gp.broad_scale,
+    kappa = argmax_kappa log p(y | l, s2, sigma_n^2, kappa)   (l, s2, sigma_n^2 as fitted)
+
+Why a second stage and not a joint fit: fitted jointly (on the same 300-point stride) the fine
+part's length scales shrank and s2 fell ~7x, and the grid's true RMSE rose 10-30% on the
+development programs; with the fine part held the evidence gained 5-10 nats and the RMSE fell
+(docs/broad-kernel.md). The fine part is then exactly the plain Matern's fit, so the broad part
+adds a smooth, large-scale correction to the prior mean with its uncertainty and nothing else.
+kappa = 0 (the plain Matern) is kept whenever the broad part does not raise the evidence.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ftplan.belief.hyper import log_marginal_likelihood_and_grad
+from ftplan.belief.sparse_bound import collapsed_bound_and_grad
+
+KAPPA_BOUNDS = (1e-2, 1e4)  # of the broad variance over s2
+_LOG_KAPPA_TOL = 0.02  # ~2% in kappa: far inside what moves a prediction
+
+
+def fit_broad_ratio(evidence: Callable[[float], float]) -> tuple[float, float]:
+    """(kappa, evidence gain over kappa = 0) maximising evidence(kappa) on KAPPA_BOUNDS; (0, 0)
+    where no kappa beats the plain Matern."""
+    base = evidence(0.0)
+    lo, hi = (math.log(b) for b in KAPPA_BOUNDS)
+    res = minimize_scalar(
+        lambda t: -evidence(math.exp(t)),
+        bounds=(lo, hi),
+        method="bounded",
+        options={"xatol": _LOG_KAPPA_TOL},
+    )
+    best = -float(res.fun)
+    if not (math.isfinite(best) and best > base):
+        return 0.0, 0.0
+    return float(math.exp(res.x)), best - base
+
+
+def exact_evidence(
+    z: np.ndarray,
+    resid: np.ndarray,
+    length_scales: np.ndarray,
+    signal_variance: float,
+    noise_variance: float,
+    rho: float,
+    jitter: tuple[float, ...],
+    extra: np.ndarray | None = None,
+    noise_scale: np.ndarray | None = None,
+) -> Callable[[float], float]:
+    """kappa -> the exact GP's log marginal likelihood on (z, resid), the rest held."""
+    theta = np.array([*np.log(length_scales), math.log(signal_variance)])
+
+    def evidence(kappa: float) -> float:
+        for j in jitter:
+            try:
+                return log_marginal_likelihood_and_grad(
+                    theta, z, resid, noise_variance, j, extra, noise_scale, (kappa, rho)
+                )[0]
+            except np.linalg.LinAlgError:
+                continue
+        return -math.inf
+
+    return evidence
+
+
+def sparse_evidence(
+    z: np.ndarray,
+    resid: np.ndarray,
+    length_scales: np.ndarray,
+    signal_variance: float,
+    noise_variance: float,
+    rho: float,
+    jitter: tuple[float, ...],
+    inducing: np.ndarray,
+) -> Callable[[float], float]:
+    """kappa -> the collapsed bound (belief/sparse_bound.py) with inducing inputs held."""
+    theta = np.array([*np.log(length_scales), math.log(signal_variance)])
+
+    def evidence(kappa: float) -> float:
+        for j in jitter:
+            try:
+                return collapsed_bound_and_grad(
+                    theta, z, resid, noise_variance, j, inducing=inducing, with_grad=False,
+                    broad=(kappa, rho),
+                )[0]  # fmt: skip
+            except np.linalg.LinAlgError:
+                continue
+        return -math.inf
+
+    return evidence
