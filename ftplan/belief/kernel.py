@@ -132,11 +132,28 @@ class Matern52ARD:
         return k
 
     def _two_scale(self, blk: np.ndarray) -> None:
-        """s2 [m(r) + kappa m(r / rho)] in place over one block of squared distances."""
-        broad = matern52(blk * (1.0 / self.broad_scale**2))
-        broad *= self.broad_ratio * self.signal_variance
-        self._matern(blk, self.signal_variance)
-        blk += broad
+        """s2 [m(r) + kappa m(r / rho)] in place over one block of squared distances: one sqrt
+        shared by both parts, the rest in two scratch arrays (the block stays in cache)."""
+        r5 = np.multiply(blk, 5.0)
+        np.sqrt(r5, out=r5)  # sqrt5 r
+        rb = np.multiply(r5, 1.0 / self.broad_scale)  # sqrt5 r / rho
+        e = np.negative(rb)
+        np.exp(e, out=e)
+        broad = np.multiply(rb, rb, out=blk)  # blk's d2 = (r5)^2 / 5: not needed again
+        broad *= 1.0 / 3.0
+        broad += rb
+        broad += 1.0
+        broad *= e  # m(r / rho) in blk
+        np.negative(r5, out=e)
+        np.exp(e, out=e)
+        np.multiply(r5, r5, out=rb)
+        rb *= 1.0 / 3.0  # 5/3 d2 = (sqrt5 r)^2 / 3
+        rb += r5
+        rb += 1.0
+        rb *= e  # m(r)
+        broad *= self.broad_ratio
+        broad += rb
+        broad *= self.signal_variance
 
     def diag(self, a: np.ndarray) -> np.ndarray:
         """k(x, x) for each row: s2 (1 + kappa) (stationary kernel)."""
