@@ -94,12 +94,15 @@ class GPBelief:
         length_scales: np.ndarray,
         signal_variance: float,
         scaling: InputScaling | None = None,
+        broad_ratio: float = 0.0,
     ) -> GPBelief:
-        """Posterior with given (not optimised) hyperparameters and the configured mean/noise."""
+        """Posterior with given (not optimised) hyperparameters and the configured mean/noise;
+        broad_ratio: the kernel's kappa at gp.broad_scale (belief/kernel.py)."""
+        ls = np.asarray(length_scales, float)
         return cls(
             x,
             y,
-            kernel=Matern52ARD(np.asarray(length_scales, float), float(signal_variance)),
+            kernel=Matern52ARD(ls, float(signal_variance), broad_ratio, settings.gp.broad_scale),
             mean=morelli_mean_from_settings(settings),
             noise_variance=settings.gp.noise_variance,
             scaling=scaling,

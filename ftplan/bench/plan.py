@@ -44,6 +44,9 @@ BENCH_MODELS = AeroModels(
 )
 LENGTH_SCALES = np.array([0.3, 0.5, 0.4, 1.0, 0.3, 1.0, 0.25, 0.5])
 SIGNAL_VARIANCE = 1e-3
+# the broad part's kappa where the profile fits one (gp.broad: fitted): the fits on the
+# development programs and sorties gave 35-43 (docs/broad-kernel.md)
+BROAD_RATIO = 40.0
 NOISE_SD = np.array([0.003, 1e-6, 1.0, 0.003, 0.003, 0.003, 0.003, 0.002])  # per state channel
 TARGET_S = {750: 0.5, 3000: 3.0}
 TARGET_RATIO = 20.0
@@ -68,7 +71,8 @@ def synthetic_belief(
         + 0.02 * np.sin(5.0 * x[:, 6]) * (1.0 + x[:, 0])
         + rng.normal(0.0, 0.01, n)
     )
-    return GPBelief.from_settings(x, y, settings, LENGTH_SCALES, SIGNAL_VARIANCE)
+    broad = BROAD_RATIO if settings.gp.broad == "fitted" else 0.0
+    return GPBelief.from_settings(x, y, settings, LENGTH_SCALES, SIGNAL_VARIANCE, broad_ratio=broad)
 
 
 def reference_dvar(

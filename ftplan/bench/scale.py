@@ -8,7 +8,8 @@ candidates (144 cards, climb synthesis: |U| ~ 5,000 distinct candidate states):
 
   data      n states of random synthesized cards of the ftplan action space plus sensor-like noise,
             Cm = Morelli mean + a smooth residual + noise (bench/plan.py's recipe), held
-            hyperparameters (bench/plan.py's length scales, s2 = 1e-3, sigma_n^2 = 1e-4).
+            hyperparameters (bench/plan.py's length scales, s2 = 1e-3, sigma_n^2 = 1e-4,
+            and the profile's broad part at kappa = 40 where gp.broad is fitted).
   build     the sparse belief on the first n - 100 points: Z = the 390-point evaluation grid plus
             greedy-variance picks (M = gp.inducing_points), A and b from the data.
   update_s  one card's 100 new points streamed in (add_data), the grid's mean and variance (U,
@@ -46,7 +47,13 @@ from ftplan.belief.gp import GPBelief, morelli_mean_from_settings
 from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.scaling import InputScaling
 from ftplan.belief.sparse import SparseGPBelief
-from ftplan.bench.plan import BENCH_MODELS, LENGTH_SCALES, NOISE_SD, SIGNAL_VARIANCE
+from ftplan.bench.plan import (
+    BENCH_MODELS,
+    BROAD_RATIO,
+    LENGTH_SCALES,
+    NOISE_SD,
+    SIGNAL_VARIANCE,
+)
 from ftplan.maneuvers.profile import action_space
 from ftplan.maneuvers.synthesis import Candidate, synthesize
 from ftplan.planners import PlanningState, make_planner
@@ -90,7 +97,8 @@ def run_one(n: int, exact_max: int) -> dict[str, object]:
     grid = evaluation_grid(settings, BENCH_MODELS)
     weights = grid_weights(settings)
     x, y = _data(n, settings, cands, seed=n)
-    kernel = Matern52ARD(LENGTH_SCALES, SIGNAL_VARIANCE)
+    broad = BROAD_RATIO if settings.gp.broad == "fitted" else 0.0  # the profile's kernel
+    kernel = Matern52ARD(LENGTH_SCALES, SIGNAL_VARIANCE, broad, settings.gp.broad_scale)
     mean = morelli_mean_from_settings(settings)
     scaling = InputScaling.from_data(x)
     k = n - NEW_POINTS
