@@ -23,6 +23,7 @@ def fit_rows(f: FitSummary) -> list[Row]:
         Row("length scales", " ".join(f"{v:.3g}" for v in f.length_scales)),
         Row("signal var", number(f.signal_variance, ".3g")),
         Row("noise var", number(f.noise_variance, ".3g")),
+        *([] if f.broad_ratio is None else [Row("broad part", f"{f.broad_ratio:.3g} x s2")]),
         Row("profile", f.profile),
         *([] if f.trend_gate_refused is None else [
             Row("trend", f"least squares refused by gp.trend_gate: {f.trend_gate_refused}")]),

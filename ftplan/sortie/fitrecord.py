@@ -25,3 +25,5 @@ class FitSummary:
     calibration: GridCalibration | None = None  # stand-in only
     # gp.trend_gate refused the least-squares trend (why); absent from fit.yaml when None
     trend_gate_refused: str | None = None
+    # gp.broad: the kernel's fitted broad part kappa (belief/broad.py); absent when None
+    broad_ratio: float | None = None
