@@ -194,3 +194,21 @@ def test_derivatives_with_the_broad_part(ftplan_belief):
     gs, vs = posterior_gradient(sp, x0, dims)
     np.testing.assert_allclose(gs, g, rtol=1e-6, atol=1e-8)
     np.testing.assert_allclose(vs, v, rtol=1e-4, atol=1e-8 * v.max())
+
+
+def test_a_sparse_belief_with_the_broad_part_stays_factorable(ftplan_belief):
+    s, b = ftplan_belief
+    sp = SparseGPBelief(
+        b.x, b.y, kernel=b.kernel, mean=b.mean, noise_variance=b.noise_variance,
+        scaling=b.scaling, inducing=b.x[::3],
+    )  # fmt: skip
+    # K(Z, Z) of the smooth broad part is near singular: its jitter is floored (sparse._build)
+    assert sp.jitter_used >= 1e-8 * sp.kernel.prior_variance
+    # R = I - A^-1 is semi-definite; where rounding leaves it indefinite (a long program:
+    # -1e-10) its factor is that of R with those eigenvalues clipped at 0
+    r = sp.reduction_matrix()
+    mu, v = np.linalg.eigh(r)
+    mu[0] = -1e-9
+    sp._dmat, sp._rfac = (v * mu) @ v.T, None
+    lf = sp.reduction_factor()
+    np.testing.assert_allclose(lf @ lf.T, (v * np.maximum(mu, 0)) @ v.T, atol=1e-8)

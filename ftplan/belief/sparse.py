@@ -56,6 +56,9 @@ if TYPE_CHECKING:
 _COLUMNS = 4096  # data or test columns per block: (M, 4096) doubles = 32 MB at M = 1,000
 
 
+BROAD_JITTER_FLOOR = 1e-8  # relative jitter of K(Z, Z) under the broad kernel part (_build)
+
+
 class SparseGPBelief:
     """The SGPR posterior over Cm given training states X (n, 8), values y and inducing states Z
     (M, 8), all in STATE_NAMES order; the interface of GPBelief where the cycle, the planners
@@ -103,10 +106,16 @@ class SparseGPBelief:
         x, kernel, inducing = self.x, self.kernel, self.inducing
         self._zu = self.scaling.transform(inducing)
         kuu = kernel(self._zu)
-        s2 = kernel.signal_variance
+        s2, jitter = kernel.signal_variance, self.jitter
+        if kernel.broad_ratio > 0:
+            # the broad part is smooth: K(Z, Z) is then near singular (cond ~1e15 at M = 1,000
+            # in a program, R = I - A^-1 indefinite by 3e-10), so a floor under the jitter,
+            # relative to k(x, x)
+            s2 = kernel.prior_variance
+            jitter = tuple(j for j in jitter if j >= BROAD_JITTER_FLOOR) or (BROAD_JITTER_FLOOR,)
         if inducing_jitter is None:
             try:
-                self._lz, self.jitter_used = inducing_cholesky(kuu, self.jitter, s2)
+                self._lz, self.jitter_used = inducing_cholesky(kuu, jitter, s2)
             except np.linalg.LinAlgError:
                 raise NumericalError(
                     f"K(Z, Z) ({inducing.shape[0]} inducing points) is not positive definite "
@@ -267,7 +276,15 @@ class SparseGPBelief:
         instead of a gemm with R, and every covariance the wIVR forms a Gram matrix."""
         if self._rfac is None:
             r = self.reduction_matrix()
-            self._rfac = cholesky_with_jitter(r, 0.0, (0.0, 1e-12, 1e-10))[0]
+            try:
+                self._rfac = cholesky_with_jitter(r, 0.0, (0.0, 1e-12, 1e-10))[0]
+            except NumericalError:
+                # R is semi-definite in exact arithmetic; with a large A (a long program under
+                # the broad kernel part: ||A|| ~ 5e8) rounding leaves eigenvalues of ~ -1e-10:
+                # clip them at their exact value, 0, and factor that
+                mu, v = np.linalg.eigh(r)
+                r = (v * np.maximum(mu, 0.0)) @ v.T
+                self._rfac = cholesky_with_jitter(r, 0.0, (1e-12, 1e-10, 1e-8))[0]
         return self._rfac
 
     # ------------------------------------------------------------------ posterior
