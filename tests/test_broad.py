@@ -14,7 +14,7 @@ from file_reader import posterior_from_file
 from sklearn.gaussian_process.kernels import Matern
 from test_trend import check_mean_slope
 
-from ftplan.belief.broad import exact_evidence, fit_broad_ratio, sparse_evidence
+from ftplan.belief.broad import broad_evidence, fit_broad_ratio
 from ftplan.belief.derivatives import posterior_gradient
 from ftplan.belief.gp import GPBelief
 from ftplan.belief.hyper import log_marginal_likelihood_and_grad
@@ -105,7 +105,7 @@ def test_the_fitted_amplitude_finds_a_broad_part_that_is_there():
         draws = []
         for seed in range(3):
             y = _draw(Matern52ARD(ls, s2, truth, RHO), z, noise, seed)
-            evidence = exact_evidence(z, y, ls, s2, noise, RHO, (0.0, 1e-10))
+            evidence = broad_evidence(z, y, ls, s2, noise, RHO, (0.0, 1e-10))
             kappa, gain = fit_broad_ratio(evidence)
             assert gain >= 0 and (kappa == 0) == (gain == 0)
             draws.append(kappa)
@@ -114,8 +114,8 @@ def test_the_fitted_amplitude_finds_a_broad_part_that_is_there():
     assert 8.0 < found[1] < 120.0  # 30 drawn: within a factor ~4 (one 300-point draw)
     # the sparse bound with Z = X fits the same amplitude
     y = _draw(Matern52ARD(ls, s2, 30.0, RHO), z, noise, 0)
-    k_e = fit_broad_ratio(exact_evidence(z, y, ls, s2, noise, RHO, (0.0,)))[0]
-    k_s = fit_broad_ratio(sparse_evidence(z, y, ls, s2, noise, RHO, (0.0, 1e-10), z))[0]
+    k_e = fit_broad_ratio(broad_evidence(z, y, ls, s2, noise, RHO, (0.0,)))[0]
+    k_s = fit_broad_ratio(broad_evidence(z, y, ls, s2, noise, RHO, (0.0, 1e-10), inducing=z))[0]
     assert k_s == pytest.approx(k_e, rel=0.05)
 
 
@@ -162,7 +162,13 @@ def test_the_file_keeps_it_for_an_independent_reader(ftplan_belief, tmp_path):
     sp.to_npz(tmp_path / "sparse.npz")
     back = belief_from_npz(tmp_path / "sparse.npz")
     assert (back.kernel.broad_ratio, back.kernel.broad_scale) == (b.kernel.broad_ratio, RHO)
-    np.testing.assert_allclose(back.predict(xs)[0], m0, rtol=1e-7, atol=1e-9)
+    np.testing.assert_array_equal(back.predict(xs)[0], sp.predict(xs)[0])
+    sm, sv, kind = posterior_from_file(tmp_path / "sparse.npz", xs)
+    assert kind == "sparse"
+    np.testing.assert_allclose(sm, sp.predict(xs)[0], rtol=1e-6, atol=1e-9)
+    # with Z = X the exact posterior but for K(Z, Z)'s jitter floor (1e-8 k(x, x) under the
+    # broad part, sparse._build): ~1e-4 of the mean, at most 1.6e-5, with sigma_n^2 = 4e-6
+    np.testing.assert_allclose(sm, m0, rtol=1e-3, atol=2e-5)
     # a file from before the broad part reads as the plain Matern
     b.to_npz(tmp_path / "old.npz")
     old = dict(np.load(tmp_path / "old.npz"))
@@ -191,8 +197,8 @@ def test_derivatives_with_the_broad_part(ftplan_belief):
         b.x, b.y, kernel=b.kernel, mean=b.mean, noise_variance=b.noise_variance,
         scaling=b.scaling, inducing=b.x,
     )  # fmt: skip
-    gs, vs = posterior_gradient(sp, x0, dims)
-    np.testing.assert_allclose(gs, g, rtol=1e-6, atol=1e-8)
+    gs, vs = posterior_gradient(sp, x0, dims)  # to K(Z, Z)'s jitter floor (above)
+    np.testing.assert_allclose(gs, g, rtol=1e-4, atol=1e-8)
     np.testing.assert_allclose(vs, v, rtol=1e-4, atol=1e-8 * v.max())
 
 

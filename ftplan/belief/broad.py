@@ -44,7 +44,23 @@ def fit_broad_ratio(evidence: Callable[[float], float]) -> tuple[float, float]:
     return float(math.exp(res.x)), best - base
 
 
-def exact_evidence(
+def _first_jitter(
+    value: Callable[[float, float], float], jitter: tuple[float, ...]
+) -> Callable[[float], float]:
+    """kappa -> value(kappa, j) for the first jitter j whose factorisation works (-inf: none)."""
+
+    def evidence(kappa: float) -> float:
+        for j in jitter:
+            try:
+                return value(kappa, j)
+            except np.linalg.LinAlgError:
+                continue
+        return -math.inf
+
+    return evidence
+
+
+def broad_evidence(
     z: np.ndarray,
     resid: np.ndarray,
     length_scales: np.ndarray,
@@ -52,47 +68,31 @@ def exact_evidence(
     noise_variance: float,
     rho: float,
     jitter: tuple[float, ...],
+    *,
     extra: np.ndarray | None = None,
     noise_scale: np.ndarray | None = None,
+    inducing: np.ndarray | None = None,
 ) -> Callable[[float], float]:
-    """kappa -> the exact GP's log marginal likelihood on (z, resid), the rest held."""
+    """kappa -> the evidence on (z, resid) with the rest held: the exact GP's log marginal
+    likelihood, or with `inducing` the collapsed bound (belief/sparse_bound.py) on those Z."""
     theta = np.array([*np.log(length_scales), math.log(signal_variance)])
-
-    def evidence(kappa: float) -> float:
-        for j in jitter:
-            try:
-                return log_marginal_likelihood_and_grad(
-                    theta, z, resid, noise_variance, j, extra, noise_scale, (kappa, rho)
-                )[0]
-            except np.linalg.LinAlgError:
-                continue
-        return -math.inf
-
-    return evidence
-
-
-def sparse_evidence(
-    z: np.ndarray,
-    resid: np.ndarray,
-    length_scales: np.ndarray,
-    signal_variance: float,
-    noise_variance: float,
-    rho: float,
-    jitter: tuple[float, ...],
-    inducing: np.ndarray,
-) -> Callable[[float], float]:
-    """kappa -> the collapsed bound (belief/sparse_bound.py) with inducing inputs held."""
-    theta = np.array([*np.log(length_scales), math.log(signal_variance)])
-
-    def evidence(kappa: float) -> float:
-        for j in jitter:
-            try:
-                return collapsed_bound_and_grad(
-                    theta, z, resid, noise_variance, j, inducing=inducing, with_grad=False,
-                    broad=(kappa, rho),
-                )[0]  # fmt: skip
-            except np.linalg.LinAlgError:
-                continue
-        return -math.inf
-
-    return evidence
+    if inducing is not None:
+        return _first_jitter(
+            lambda kappa, j: collapsed_bound_and_grad(
+                theta,
+                z,
+                resid,
+                noise_variance,
+                j,
+                inducing=inducing,
+                with_grad=False,
+                broad=(kappa, rho),
+            )[0],  # fmt: skip
+            jitter,
+        )
+    return _first_jitter(
+        lambda kappa, j: log_marginal_likelihood_and_grad(
+            theta, z, resid, noise_variance, j, extra, noise_scale, (kappa, rho)
+        )[0],
+        jitter,
+    )

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.belief.broad import exact_evidence, fit_broad_ratio
+from ftplan.belief.broad import broad_evidence, fit_broad_ratio
 from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD, broad_arrays, kernel_from_npz
@@ -156,8 +156,8 @@ class GPBelief:
         ls, s2, sn2, report = fit_hyperparameters(z, resid, gp, start, extra, scale)
         kappa = 0.0
         if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
-            evidence = exact_evidence(
-                z, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, extra, scale
+            evidence = broad_evidence(
+                z, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, extra=extra, noise_scale=scale
             )
             kappa, gain = fit_broad_ratio(evidence)
             report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}

@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import blas, lapack
 
-from ftplan.belief.broad import fit_broad_ratio, sparse_evidence
+from ftplan.belief.broad import broad_evidence, fit_broad_ratio
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.gp import NPZ_FORMAT, warp_arrays
@@ -175,7 +175,9 @@ class SparseGPBelief:
         ls, s2, sn2, report = fit_hyperparameters(zf, resid, gp, start, evidence=evidence)
         kappa = 0.0
         if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
-            bound = sparse_evidence(zf, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, z_fit)
+            bound = broad_evidence(
+                zf, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, inducing=z_fit
+            )
             kappa, gain = fit_broad_ratio(bound)
             report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
         kernel = Matern52ARD(ls, s2, kappa, gp.broad_scale)
