@@ -41,6 +41,9 @@ def _sparse_like(ex: GPBelief, inducing: np.ndarray, n: int | None = None) -> Sp
 
 def test_inducing_at_the_data_is_the_exact_posterior(setup):
     s, cands, grid = setup
+    # the plain Matern: under gp.broad K(Z, Z)'s jitter floor moves this by ~1e-4
+    # (tests/test_broad.py holds that case to it)
+    s = dataclasses.replace(s, gp=dataclasses.replace(s.gp, broad="none"))
     ex = synthetic_belief(300, s, cands)
     sp = _sparse_like(ex, ex.x)
     assert sp.jitter_used == 0.0
