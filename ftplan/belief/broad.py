@@ -5,10 +5,11 @@ one-dimensional stage after the hyperparameter fit, by the evidence with the fin
     kappa = argmax_kappa log p(y | l, s2, sigma_n^2, kappa)   (l, s2, sigma_n^2 as fitted)
 
 Why a second stage and not a joint fit: fitted jointly (on the same 300-point stride) the fine
-part's length scales shrank and s2 fell ~7x, and the grid's true RMSE rose 10-30% on the
-development programs; with the fine part held the evidence gained 5-10 nats and the RMSE fell
-(docs/broad-kernel.md). The fine part is then exactly the plain Matern's fit, so the broad part
-adds a smooth, large-scale correction to the prior mean with its uncertainty and nothing else.
+part's length scales shrank and s2 fell ~7x, and the grid's true RMSE rose 9-23% on three of
+four development beliefs (fell 13% on the fourth); with the fine part held the evidence gained
+5-10 nats and the RMSE fell (docs/broad-kernel.md). The fine part is then exactly the plain
+Matern's fit, so the broad part adds a smooth, large-scale correction to the prior mean with its
+uncertainty and nothing else.
 kappa = 0 (the plain Matern) is kept whenever the broad part does not raise the evidence.
 """
 
