@@ -17,12 +17,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ftplan.belief.hyper import log_marginal_likelihood_and_grad
+from ftplan.belief.kernel import Matern52ARD
 from ftplan.belief.sparse_bound import collapsed_bound_and_grad
+
+if TYPE_CHECKING:
+    from ftplan.settings import GPSettings
 
 KAPPA_BOUNDS = (1e-2, 1e4)  # of the broad variance over s2
 _LOG_KAPPA_TOL = 0.02  # ~2% in kappa: far inside what moves a prediction
@@ -43,6 +48,22 @@ def fit_broad_ratio(evidence: Callable[[float], float]) -> tuple[float, float]:
     if not (math.isfinite(best) and best > base):
         return 0.0, 0.0
     return float(math.exp(res.x)), best - base
+
+
+def fitted_kernel(
+    gp: GPSettings,
+    length_scales: np.ndarray,
+    signal_variance: float,
+    evidence: Callable[[float], float],
+    report: dict[str, Any],
+) -> tuple[Matern52ARD, dict[str, Any]]:
+    """(the fitted Matern, its fit report): with gp.broad: fitted, kappa by `evidence` (from
+    broad_evidence) and the report gains broad_ratio and broad_evidence_gain; else kappa = 0."""
+    if gp.broad != "fitted":
+        return Matern52ARD(length_scales, signal_variance, 0.0, gp.broad_scale), report
+    kappa, gain = fit_broad_ratio(evidence)
+    kernel = Matern52ARD(length_scales, signal_variance, kappa, gp.broad_scale)
+    return kernel, {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
 
 
 def _first_jitter(

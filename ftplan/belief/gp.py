@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg as sla
 
-from ftplan.belief.broad import broad_evidence, fit_broad_ratio
+from ftplan.belief.broad import broad_evidence, fitted_kernel
 from ftplan.belief.cholesky import cholesky_with_jitter, log_marginal_likelihood, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.kernel import Matern52ARD, broad_arrays, kernel_from_npz
@@ -154,14 +154,11 @@ class GPBelief:
             gp = with_floor(gp, trend_residual_variance(trend, z, resid, scale))
         extra = None if trend is None else trend.trend_cov(z)  # the integrated-out trend
         ls, s2, sn2, report = fit_hyperparameters(z, resid, gp, start, extra, scale)
-        kappa = 0.0
-        if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
-            evidence = broad_evidence(
-                z, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, extra=extra, noise_scale=scale
-            )
-            kappa, gain = fit_broad_ratio(evidence)
-            report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
-        kernel = Matern52ARD(ls, s2, kappa, gp.broad_scale)
+        # the broad part's amplitude, the fine part held (gp.broad, belief/broad.py)
+        evidence = broad_evidence(
+            z, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, extra=extra, noise_scale=scale
+        )
+        kernel, report = fitted_kernel(gp, ls, s2, evidence, report)
         belief = cls(
             x,
             y,

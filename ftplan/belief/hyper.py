@@ -29,6 +29,8 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import minimize
 
+from ftplan.belief.kernel import broad_terms
+
 _SQRT5 = math.sqrt(5.0)
 LENGTH_SCALE_PRIOR_SD = math.sqrt(3.0)
 NOISE_PRIOR_LOG_RATIO = (-4.0, 1.0)  # mean and sd of log(sn2 / v)
@@ -106,13 +108,7 @@ def log_marginal_likelihood_and_grad(
     np.exp(e, out=e)
     kappa, rho = broad
     if kappa > 0:  # the broad part at r / rho: its value, and its share of the slope below
-        rb = r5 * (1.0 / rho)
-        eb = np.exp(-rb)
-        kb = (1.0 + rb + rb * rb / 3.0) * eb
-        kb *= kappa * h.signal_variance
-        gb = (1.0 + rb) * eb
-        gb *= h.signal_variance * (5.0 / 3.0) * kappa / rho**2
-        del rb, eb
+        kb, gb = broad_terms(r5, h.signal_variance, kappa, rho)
     kf = np.multiply(d2, 5.0 / 3.0, out=d2)  # d2 is not needed again
     kf += r5
     kf += 1.0

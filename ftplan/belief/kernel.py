@@ -3,19 +3,20 @@
 k(x, x') = s2 (1 + sqrt5 r + 5/3 r^2) exp(-sqrt5 r), r = ||(x - x') / l||. Inputs are the
 already-scaled [0, 1] states (see scaling.InputScaling).
 
-With a broad part (gp.broad_ratio kappa > 0, gp.broad_scale rho; issue 22) the covariance is
-that plus kappa times the same Matern with every length scale rho times as long:
+With a broad part (kappa = broad_ratio > 0, rho = broad_scale; gp.broad, issue 22) the
+covariance is that plus kappa times the same Matern with every length scale rho times as long:
 
     k(x, x') = s2 [m(r) + kappa m(r / rho)],  m(r) = (1 + sqrt5 r + 5/3 r^2) exp(-sqrt5 r).
 
 The broad part is a smooth, large-amplitude correction to the prior mean (the A-7 Morelli
 model is not the F-16's), its uncertainty integrated out like a trend's: where the flights have
-not been, sigma grows with the distance at both scales, not only at the fine one. kappa and rho
-are shape, not fitted (both parts scale with s2, so the fit's parameters are unchanged).
+not been, sigma grows with the distance at both scales, not only at the fine one. rho is
+configured; kappa is fitted after the other hyperparameters, with them held (belief/broad.py).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -25,10 +26,19 @@ _SQRT5 = float(np.sqrt(5.0))
 _BLOCK_ELEMENTS = 32_768  # elementwise passes in blocks of ~256 kB (L2-resident)
 
 
-def matern52(d2: np.ndarray) -> np.ndarray:
-    """m(r) at r^2 = d2 (a new array; the plain expression, for the broad part and oracles)."""
-    r5 = np.sqrt(5.0 * d2)
-    return (1.0 + r5 + (5.0 / 3.0) * d2) * np.exp(-r5)
+def broad_terms(
+    r5: np.ndarray, s2: float, kappa: float, rho: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The broad part at r5 = sqrt5 r, for the evidence and the bound (belief/hyper.py,
+    belief/sparse_bound.py): (s2 kappa m(r / rho), its share s2 (5/3) kappa / rho^2 (1 + sqrt5
+    r / rho) e^(-sqrt5 r / rho) of E, where dK / d log l_d = E (dz_d / l_d)^2)."""
+    rb = r5 * (1.0 / rho)
+    eb = np.exp(-rb)
+    kb = (1.0 + rb + rb * rb / 3.0) * eb
+    kb *= kappa * s2
+    gb = (1.0 + rb) * eb
+    gb *= s2 * (5.0 / 3.0) * kappa / rho**2
+    return kb, gb
 
 
 @dataclass(frozen=True)
@@ -171,6 +181,9 @@ def broad_arrays(kernel: object) -> dict[str, np.ndarray]:
 
 def kernel_from_npz(data: Mapping[str, np.ndarray]) -> Matern52ARD:
     """The Matern of a gp.npz (either kind); no broad_* keys: none (files before issue 22's)."""
-    ratio = float(data["broad_ratio"]) if "broad_ratio" in data else 0.0
-    scale = float(data["broad_scale"]) if "broad_scale" in data else 5.0
-    return Matern52ARD(data["length_scales"], float(data["signal_variance"]), ratio, scale)
+    plain = Matern52ARD(data["length_scales"], float(data["signal_variance"]))
+    if "broad_ratio" not in data:
+        return plain
+    return dataclasses.replace(
+        plain, broad_ratio=float(data["broad_ratio"]), broad_scale=float(data["broad_scale"])
+    )

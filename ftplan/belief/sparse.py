@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import blas, lapack
 
-from ftplan.belief.broad import broad_evidence, fit_broad_ratio
+from ftplan.belief.broad import broad_evidence, fitted_kernel
 from ftplan.belief.cholesky import cholesky_with_jitter, lower_solve
 from ftplan.belief.fitting import fit_hyperparameters, fit_subset
 from ftplan.belief.gp import NPZ_FORMAT, warp_arrays
@@ -173,14 +173,9 @@ class SparseGPBelief:
         z_fit = zf[choose_inducing(zf, zf[:0], min(gp.inducing_points, zf.shape[0]), ls0)]
         evidence = functools.partial(collapsed_bound_and_grad, inducing=z_fit)
         ls, s2, sn2, report = fit_hyperparameters(zf, resid, gp, start, evidence=evidence)
-        kappa = 0.0
-        if gp.broad == "fitted":  # the broad part's amplitude, the fine part held (belief/broad.py)
-            bound = broad_evidence(
-                zf, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, inducing=z_fit
-            )
-            kappa, gain = fit_broad_ratio(bound)
-            report = {**report, "broad_ratio": kappa, "broad_evidence_gain": gain}
-        kernel = Matern52ARD(ls, s2, kappa, gp.broad_scale)
+        # the broad part's amplitude, the fine part held (gp.broad, belief/broad.py)
+        bound = broad_evidence(zf, resid, ls, s2, sn2, gp.broad_scale, gp.jitter, inducing=z_fit)
+        kernel, report = fitted_kernel(gp, ls, s2, bound, report)
         inducing = cls._inducing(x, anchors, scaling, gp.inducing_points, kernel)  # on the new
         belief = cls(
             x, y, kernel=kernel, mean=mean, noise_variance=sn2, scaling=scaling,

@@ -28,6 +28,7 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from ftplan.belief.hyper import _unpack
+from ftplan.belief.kernel import broad_terms
 
 _SQRT5 = math.sqrt(5.0)
 _COLUMNS = 4096  # data columns per block
@@ -45,12 +46,10 @@ def _matern_parts(
     e = np.exp(-r5)
     k = s2 * (1.0 + r5 + (5.0 / 3.0) * d2) * e
     g = s2 * (5.0 / 3.0) * (1.0 + r5) * e
-    kappa, rho = broad
-    if kappa > 0:
-        rb = r5 / rho
-        eb = np.exp(-rb)
-        k += s2 * kappa * (1.0 + rb + rb * rb / 3.0) * eb
-        g += s2 * (5.0 / 3.0) * (kappa / rho**2) * (1.0 + rb) * eb
+    if broad[0] > 0:
+        kb, gb = broad_terms(r5, s2, *broad)
+        k += kb
+        g += gb
     return k, g
 
 

@@ -71,8 +71,14 @@ def synthetic_belief(
         + 0.02 * np.sin(5.0 * x[:, 6]) * (1.0 + x[:, 0])
         + rng.normal(0.0, 0.01, n)
     )
-    broad = BROAD_RATIO if settings.gp.broad == "fitted" else 0.0
-    return GPBelief.from_settings(x, y, settings, LENGTH_SCALES, SIGNAL_VARIANCE, broad_ratio=broad)
+    return GPBelief.from_settings(
+        x, y, settings, LENGTH_SCALES, SIGNAL_VARIANCE, broad_ratio=bench_broad_ratio(settings)
+    )
+
+
+def bench_broad_ratio(settings: Settings) -> float:
+    """The profile's kernel: BROAD_RATIO where gp.broad is fitted, else none."""
+    return BROAD_RATIO if settings.gp.broad == "fitted" else 0.0
 
 
 def reference_dvar(

@@ -49,10 +49,10 @@ from ftplan.belief.scaling import InputScaling
 from ftplan.belief.sparse import SparseGPBelief
 from ftplan.bench.plan import (
     BENCH_MODELS,
-    BROAD_RATIO,
     LENGTH_SCALES,
     NOISE_SD,
     SIGNAL_VARIANCE,
+    bench_broad_ratio,
 )
 from ftplan.maneuvers.profile import action_space
 from ftplan.maneuvers.synthesis import Candidate, synthesize
@@ -97,7 +97,7 @@ def run_one(n: int, exact_max: int) -> dict[str, object]:
     grid = evaluation_grid(settings, BENCH_MODELS)
     weights = grid_weights(settings)
     x, y = _data(n, settings, cands, seed=n)
-    broad = BROAD_RATIO if settings.gp.broad == "fitted" else 0.0  # the profile's kernel
+    broad = bench_broad_ratio(settings)  # the profile's kernel
     kernel = Matern52ARD(LENGTH_SCALES, SIGNAL_VARIANCE, broad, settings.gp.broad_scale)
     mean = morelli_mean_from_settings(settings)
     scaling = InputScaling.from_data(x)

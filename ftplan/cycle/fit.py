@@ -74,10 +74,9 @@ def fit_baseline(sortie: Sortie) -> FitSummary:
     # fit.yaml and the event as before for every belief without a refused trend (gp.trend_gate)
     gate = {k: v for k, v in belief.fit_report.items() if k == "trend_gate_refused"}
     record = {**dataclasses.asdict(summary), "fitted": now_iso()}
-    if not gate:
-        del record["trend_gate_refused"]
-    if summary.broad_ratio is None:  # fit.yaml as before without gp.broad
-        del record["broad_ratio"]
+    for key in ("trend_gate_refused", "broad_ratio"):  # fit.yaml as before without them
+        if record[key] is None:
+            del record[key]
     sortie.model.save_fit(models, belief, grid, weights, truth, record)
     sortie.log("fit_baseline", U0=u0, n_train=belief.n, true_rmse=rmse, **gate)
     return summary
