@@ -42,15 +42,16 @@ def ftplan_belief():
     return s, GPBelief.fit(ex.x, y, s)
 
 
-def test_the_kernel_is_two_sklearn_materns():
+@pytest.mark.parametrize("rho", [RHO, 4.5])  # a whole rho takes the power path, 4.5 two exps
+def test_the_kernel_is_two_sklearn_materns(rho):
     rng = np.random.default_rng(0)
     a, b = rng.random((30, 8)), rng.random((20, 8))
     ls = rng.uniform(0.2, 2.0, 8)
-    k = Matern52ARD(ls, 0.3, 40.0, RHO)
-    ref = 0.3 * (Matern(ls, nu=2.5)(a, b) + 40.0 * Matern(RHO * ls, nu=2.5)(a, b))
+    k = Matern52ARD(ls, 0.3, 40.0, rho)
+    ref = 0.3 * (Matern(ls, nu=2.5)(a, b) + 40.0 * Matern(rho * ls, nu=2.5)(a, b))
     np.testing.assert_allclose(k(a, b), ref, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(
-        k(a), 0.3 * (Matern(ls, nu=2.5)(a) + 40 * Matern(RHO * ls, nu=2.5)(a))
+        k(a), 0.3 * (Matern(ls, nu=2.5)(a) + 40 * Matern(rho * ls, nu=2.5)(a))
     )
     assert k.diag(a) == pytest.approx(np.full(30, 0.3 * 41.0))
     # the input slope: d k(z, b) / dz_d = g(r) (z_d - b_d) / l_d^2, by central differences
@@ -60,8 +61,8 @@ def test_the_kernel_is_two_sklearn_materns():
     fd = (k(z + e, b) - k(z - e, b))[0] / (2 * h)
     np.testing.assert_allclose(k.slope(r) * (z[0, d] - b[:, d]) / ls[d] ** 2, fd, rtol=1e-6)
     plain = Matern52ARD(ls, 0.3)
-    assert k.slope_prior == pytest.approx(plain.slope_prior * (1 + 40.0 / RHO**2))
-    np.testing.assert_array_equal(plain(a, b), Matern52ARD(ls, 0.3, 0.0, RHO)(a, b))
+    assert k.slope_prior == pytest.approx(plain.slope_prior * (1 + 40.0 / rho**2))
+    np.testing.assert_array_equal(plain(a, b), Matern52ARD(ls, 0.3, 0.0, rho)(a, b))
 
 
 @pytest.mark.parametrize("noise", [None, 1e-4])

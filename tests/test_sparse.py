@@ -276,3 +276,28 @@ def test_a_programs_sparse_fit_warm_starts_from_the_prior_sortie(setup):
     assert warm.scaling is prior.scaling and warm.mean is prior.mean
     assert warm.fit_report["iterations"] <= 3 * (gp.refit_max_iterations + 2)  # as a refit
     assert warm.fit_report["iterations"] < cold.fit_report["iterations"]
+
+
+def test_the_sparse_wivr_in_two_halves_is_the_wivr_in_one(setup, monkeypatch):
+    """The plan's large step runs U's rows in two threads (core/threads.py); each row is its
+    own computation, so the split moves nothing, and an error in either half reaches the
+    caller."""
+    import ftplan.planners.sparse_wivr as sw
+    from ftplan.core.threads import in_two_halves
+
+    s, cands, grid = setup
+    ex = synthetic_belief(600, s, cands)
+    sp = _sparse_like(ex, ex.x[::4])
+    traj = [c.states for c in cands]
+    halves = wivr(sp, traj, grid)
+    monkeypatch.setattr(sw, "in_two_halves", lambda work, n: work(0, n))
+    one = wivr(sp, traj, grid)
+    np.testing.assert_allclose(halves[0], one[0], rtol=1e-13, atol=1e-13 * one[0].max())
+    np.testing.assert_array_equal(halves[1], one[1])
+
+    def fails_low(lo: int, hi: int) -> None:
+        if lo == 0:
+            raise ValueError("the first half failed")
+
+    with pytest.raises(ValueError, match="first half"):
+        in_two_halves(fails_low, 4096)

@@ -143,7 +143,10 @@ class Matern52ARD:
 
     def _two_scale(self, blk: np.ndarray) -> None:
         """s2 [m(r) + kappa m(r / rho)] in place over one block of squared distances: one sqrt
-        shared by both parts, the rest in two scratch arrays (the block stays in cache)."""
+        shared by both parts, the rest in two scratch arrays (the block stays in cache). For a
+        whole rho (the profile's 5) e^-sqrt5 r = (e^-sqrt5 r/rho)^rho by multiplication: one
+        exp per entry, not two (numpy's float64 exp is scalar libm without AVX-512: 6 ns an
+        entry, a multiply 1 ns), within ~1e-15 relative of the second exp."""
         r5 = np.multiply(blk, 5.0)
         np.sqrt(r5, out=r5)  # sqrt5 r
         rb = np.multiply(r5, 1.0 / self.broad_scale)  # sqrt5 r / rho
@@ -154,20 +157,31 @@ class Matern52ARD:
         broad += rb
         broad += 1.0
         broad *= e  # m(r / rho) in blk
-        np.negative(r5, out=e)
-        np.exp(e, out=e)
-        np.multiply(r5, r5, out=rb)
-        rb *= 1.0 / 3.0  # 5/3 d2 = (sqrt5 r)^2 / 3
-        rb += r5
-        rb += 1.0
-        rb *= e  # m(r)
+        power = _whole_power(self.broad_scale)
+        if power:
+            np.multiply(e, e, out=rb)
+            for _ in range(power - 2):
+                rb *= e
+        else:
+            np.negative(r5, out=rb)
+            np.exp(rb, out=rb)
+        np.multiply(r5, r5, out=e)  # rb holds e^-sqrt5 r
+        e *= 1.0 / 3.0  # 5/3 d2 = (sqrt5 r)^2 / 3
+        e += r5
+        e += 1.0
+        e *= rb  # m(r)
         broad *= self.broad_ratio
-        broad += rb
+        broad += e
         broad *= self.signal_variance
 
     def diag(self, a: np.ndarray) -> np.ndarray:
         """k(x, x) for each row: s2 (1 + kappa) (stationary kernel)."""
         return np.full(np.atleast_2d(a).shape[0], self.prior_variance)
+
+
+def _whole_power(scale: float) -> int:
+    """rho as the power for _two_scale's multiplications (2-8), 0 for any other rho."""
+    return int(scale) if float(scale).is_integer() and 2 <= scale <= 8 else 0
 
 
 def broad_arrays(kernel: object) -> dict[str, np.ndarray]:

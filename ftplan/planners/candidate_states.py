@@ -102,9 +102,11 @@ def reductions(
     noise: float,
     jitter: tuple[float, ...],
     combine: np.ndarray | None = None,
+    cross: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(dvar (A, N_eval), variance at the grid) when the posterior covariance of [G U] is
     K - wv^T wv: the exact GP's wv = L^-1 K(X, [G U]), the sparse one's w = L_R^T phi.
+    `cross`: Sigma(U, G) = K(U, G) - V^T W when the caller has made it (the sparse path).
 
     `combine` (T, N_eval): the targets are the linear functionals C f(G) instead of the grid
     values (a program's derivative bands, cycle/spec_targets.py); everything above is linear
@@ -113,15 +115,17 @@ def reductions(
     n_eval, u = zg.shape[0], zu.shape[0]
     w, v = wv[:, :n_eval], wv[:, n_eval:]
     if combine is None:
-        prior, ct = kern.diag(zg), kern(zu, zg)
+        prior = kern.diag(zg)
+        ct = kern(zu, zg) if cross is None else cross
     else:
         w = w @ combine.T
         prior = np.einsum("ij,jk,ik->i", combine, kern(zg), combine)
-        ct = kern(zu, zg) @ combine.T
+        ct = kern(zu, zg) @ combine.T if cross is None else cross @ combine.T
     var_g = np.maximum(prior - np.einsum("ij,ij->j", w, w), 0.0)
     # s(U, G) = K(U, G) - V^T W: prior-minus-explained cross-covariance, one gemm. Rows of ct
     # are states, so a candidate's block is a contiguous row gather.
-    ct -= v.T @ w
+    if cross is None:
+        ct -= v.T @ w
     # Posterior covariance among the distinct states: all of it in one gemm when |U| is small
     # against the candidates' own blocks (the usual case: ~700 distinct of ~9,000 states),
     # else per candidate.

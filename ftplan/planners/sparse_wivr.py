@@ -14,11 +14,12 @@ With Z = X this is the exact wIVR. (Updating only q(u), A' = A + beta Phi_C Phi_
 tr(S^-1 W^T C W) with S = sigma_n^2 I + Phi_C^T A^-1 Phi_C, credits a candidate only with what
 the inducing inputs can carry: it differed from the exact GP's J_acq by 20-50% at n = 2,000-3,000
 with M = 600-1,500, while the form here stays within a few %, `python -m ftplan.bench scale`.)
-Sigma = K - w^T w with w = L^T phi, L L^T = R = I - A^-1 made once per belief; the plan's one
-large step is phi = Lz^-1 K(Z, [G U]) and w = L^T phi for the grid and the union U of all
-candidates' distinct states, O(M^2 (N + |U|)), independent of n; per candidate a Cholesky of
-S_a and one solve against its rows of Sigma(U, G). Repeated states are merged exactly
-(noise / count), as on the exact path.
+Sigma = K - w^T w with w = L^T phi = B K(Z, .), L L^T = R = I - A^-1, B = L^T Lz^-1 made once
+per belief; the plan's one large step is w for the grid and the union U of all candidates'
+distinct states and Sigma(U, G) = K(U, G) - w_U^T w_G, O(M^2 (N + |U|)), independent of n, all
+numpy gemms and ufuncs (they release the GIL), so U's rows run in two halves at once
+(core/threads.py); per candidate a Cholesky of S_a and one solve against its rows of
+Sigma(U, G). Repeated states are merged exactly (noise / count), as on the exact path.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ftplan.core.threads import in_two_halves
 from ftplan.planners.candidate_states import candidate_union, reductions
 
 if TYPE_CHECKING:
@@ -48,10 +50,30 @@ def sparse_wivr(
             raise ValueError("functional targets are planned over candidates")
         return np.zeros((0, n_eval)), belief.latent_variance(grid)
     zu, groups = candidate_union(belief, trajectories)
-    # Sigma(p, q) = k(p, q) - w_p^T w_q, w = L^T phi, L L^T = R = I - A^-1: one triangular
-    # solve and one triangular multiply over [G U], the plan's O(M^2 (N + |U|)) step, then
-    # Gram products only (SparseGPBelief.covariance_factor)
-    w = belief.covariance_factor(np.vstack([zg, zu]))
+    w, cross = _factor_and_cross(belief, zg, zu)
     return reductions(
-        belief.kernel, zg, zu, groups, w, belief.noise_variance, belief.jitter, combine
+        belief.kernel, zg, zu, groups, w, belief.noise_variance, belief.jitter, combine, cross
     )
+
+
+def _factor_and_cross(
+    belief: SparseGPBelief, zg: np.ndarray, zu: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(w = B K(Z, [G U]) (M, N + |U|), Sigma(U, G) (|U|, N)), U's rows in two halves at once.
+    w is Fortran-ordered (the transpose of C-ordered K([G U], Z) B^T): each state's column
+    contiguous, so a candidate's columns are a block, not a gather."""
+    kern, zi, cmap_t = belief.kernel, belief.inducing_scaled, belief.covariance_map().T
+    n_eval, u = zg.shape[0], zu.shape[0]
+    wt = np.empty((n_eval + u, belief.m))
+    np.matmul(kern(zg, zi), cmap_t, out=wt[:n_eval])
+    w_grid = wt[:n_eval].T
+    cross = np.empty((u, n_eval))
+
+    def rows(lo: int, hi: int) -> None:
+        w_u = wt[n_eval + lo : n_eval + hi]
+        np.matmul(kern(zu[lo:hi], zi), cmap_t, out=w_u)
+        np.matmul(w_u, w_grid, out=cross[lo:hi])
+        np.subtract(kern(zu[lo:hi], zg), cross[lo:hi], out=cross[lo:hi])
+
+    in_two_halves(rows, u)
+    return wt.T, cross
