@@ -132,6 +132,8 @@ class SparseGPBelief:
         elif np.shape(stats["a"]) != kuu.shape or np.shape(stats["b"]) != kuu.shape[:1]:
             raise NumericalError(f"statistics do not match {kuu.shape[0]} inducing points")
         self._stats = {k: np.array(v, float) for k, v in stats.items()}
+        self._lz_inv: np.ndarray | None = None  # Lz^-1, made when first needed; Z's alone,
+        # so it outlives the streaming updates (covariance_map)
         self._factorize()
 
     # ------------------------------------------------------------------ construction
@@ -318,11 +320,13 @@ class SparseGPBelief:
         w by ~1e-12 of its norm (an explicit inverse of Lz, cond ~3e5 on a program's belief
         under the broad part: posterior variances within 2e-13)."""
         if self._cmap is None:
-            lz_inv, info = lapack.dtrtri(self._lz, lower=1)
-            if info != 0:
-                raise NumericalError("sparse GP: the inducing Cholesky factor is singular")
-            self._cmap = blas.dtrmm(1.0, self.reduction_factor(), np.tril(lz_inv), lower=1,
-                                    trans_a=1, overwrite_b=1)  # fmt: skip
+            if self._lz_inv is None:
+                lz_inv, info = lapack.dtrtri(self._lz, lower=1)
+                if info != 0:
+                    raise NumericalError("sparse GP: the inducing Cholesky factor is singular")
+                self._lz_inv = np.tril(lz_inv)
+            self._cmap = blas.dtrmm(1.0, self.reduction_factor(), self._lz_inv, lower=1,
+                                    trans_a=1)  # fmt: skip
         return self._cmap
 
     def predict(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
