@@ -4,6 +4,7 @@ inner NLPD and trend coefficients are set by the test."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
@@ -100,3 +101,14 @@ def test_nested_gate_falls_back_when_nothing_is_admissible(stubbed, monkeypatch)
     folds = nested_mod.nested(stubbed, VARIANTS[1:], gate=True)
     assert all(f.chosen == FALLBACK and f.fallback for f in folds)
     assert all(set(f.excluded) == set(VARIANTS[1:]) for f in folds)
+
+
+def test_a_broad_variant_is_its_base_with_the_broad_part_fitted(capsys) -> None:
+    s = load_settings(profile="ftplan")
+    base = nested_mod.variant_settings(s, "trim/qbar/s5/wls/maneuver")
+    broad = nested_mod.variant_settings(s, "trim/qbar/s5/wls/maneuver/broad")
+    assert (base.gp.broad, broad.gp.broad) == (s.gp.broad, "fitted")
+    assert broad.gp == dataclasses.replace(base.gp, broad="fitted")
+    assert not nested_mod.known_variant("trim/qbar/s5/broad/wls")
+    assert nested_mod.main(["nowhere", "--variants", "trim/qbar/s9/broad"]) == 1
+    assert "unknown variant 'trim/qbar/s9/broad'" in capsys.readouterr().err

@@ -13,8 +13,10 @@ speed term M - M0 (+dM), x the noise model
 (constant sigma_n^2 with the profile's floor, or q-bar scaled with the trend-residual floor),
 x the 5 Hz samples all or every 5th (1 s apart), x the trend's coefficients integrated out
 with the Matern (joint, no suffix) or by the trend's own weighted least squares (/wls), its
-covariance iid or with the leave-one-maneuver-out jackknife (/wls/maneuver). --gate admits
-a variant only if its trend fitted on the outer training events is stable (evaluation/gate.py).
+covariance iid or with the leave-one-maneuver-out jackknife (/wls/maneuver); any of them
+with the broad kernel part fitted (a /broad suffix: gp.broad: fitted at the map's broad_scale,
+belief/broad.py). --gate admits a variant only if its trend fitted on the outer training
+events is stable (evaluation/gate.py).
 """
 
 from __future__ import annotations
@@ -58,8 +60,18 @@ VARIANTS: dict[str, dict[str, object]] = {
 Event = tuple[int, str, np.ndarray, np.ndarray, np.ndarray]
 
 
+BROAD = "/broad"  # a variant's suffix: the same with the broad kernel part fitted
+
+
+def known_variant(name: str) -> bool:
+    return name.removesuffix(BROAD) in VARIANTS
+
+
 def variant_settings(settings: Settings, name: str) -> Settings:
-    return dataclasses.replace(settings, gp=dataclasses.replace(settings.gp, **VARIANTS[name]))
+    base = name.removesuffix(BROAD)
+    broad = {"broad": "fitted"} if name.endswith(BROAD) else {}
+    gp = dataclasses.replace(settings.gp, **VARIANTS[base], **broad)
+    return dataclasses.replace(settings, gp=gp)
 
 
 def fit_gp(settings: Settings, train: list[Event], trims: TrimTable) -> GPBelief:
@@ -178,8 +190,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         names = [v for v in a.variants.split(",") if v] or None
         for v in names or []:
-            if v not in VARIANTS:
-                raise FtplanError(f"unknown variant {v!r}: choose from {', '.join(VARIANTS)}")
+            if not known_variant(v):
+                raise FtplanError(
+                    f"unknown variant {v!r}: choose from {', '.join(VARIANTS)} "
+                    f"(each also with {BROAD})"
+                )
         log = lambda m: print(m, file=sys.stderr)  # noqa: E731
         folds = nested(Sortie.load(a.sortie), names, log=log, gate=a.gate)
     except FtplanError as e:
