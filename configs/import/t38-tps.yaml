@@ -86,8 +86,10 @@ settings:
     noise_qbar_ref_psf: 300.0
     noise_floor_from_trend: true
     train_stride: 5
-    # the stand-in's Mach warp, noise floor and broad kernel part (issue 22) are not validated
-    # on these events: the T-38 keeps the values its validation was measured with
+    # the stand-in's Mach warp and noise floor (issue 22) are not validated on these events:
+    # the T-38 keeps the values its validation was measured with; the broad kernel part was
+    # tested on them and lost (nested selection chose it in 1 of 5 folds; fitted anyway it is
+    # worse on events 7 and 23 and on zeta_sp, docs/t38-validation.md round 7)
     mach_warp: none
     noise_variance_floor: 1.0e-6
     broad: none

@@ -18,8 +18,9 @@ candidates (144 cards, climb synthesis: |U| ~ 5,000 distinct candidate states):
             simulations at depth 3); wivr_s is its acquisition part.
   refit_s   a refit: Z chosen again, hyperparameters by the collapsed bound warm-started
             (gp.max_fit_points, gp.refit_max_iterations), A and b rebuilt from all n points.
-  *_cpu_s   the same in CPU seconds of the process; load_average: the machine's 1-min load
-            when the plan started (2 cores, shared: wall = CPU stretched by the others).
+  *_cpu_s   the same in CPU seconds of the process (above the wall time where the sparse
+            wIVR ran its two halves at once); load_average: the machine's 1-min load when the
+            plan started (2 cores, shared).
   exact     for n <= --exact-max: the exact GP on the same n points and the same plan;
             jacq_rel_diff_vs_exact = max_a |J_sparse(a) - J_exact(a)| / max_a J_exact(a),
             argmax_same = the same argmax_a J_acq.
@@ -84,7 +85,8 @@ def _timed(fn):  # type: ignore[no-untyped-def]
 
 def _timed_cpu(fn):  # type: ignore[no-untyped-def]
     """(result, wall s, CPU s of this process): on the shared machine the wall time is the CPU
-    time stretched by whatever else runs (the work here is on one BLAS thread)."""
+    time stretched by whatever else runs, or above it where two threads ran (one BLAS thread
+    each: the sparse wIVR's large step runs its two halves at once, core/threads.py)."""
     c0, t0 = time.process_time(), time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t0, time.process_time() - c0
@@ -181,7 +183,8 @@ def _print_table(rows: list[dict]) -> None:
     print("sparse belief (ftplan profile, M inducing incl. the 390-point grid); exact GP beside")
     print("it where it runs; each n in its own process (peak RSS its own); cpu: CPU seconds of")
     loads = ", ".join(f"{r['load_average']:.1f}" for r in rows)
-    print(f"the process (one BLAS thread), wall = cpu stretched by the machine's load ({loads})")
+    print(f"the process (one BLAS thread per thread; the sparse wIVR's large step on two), "
+          f"1-min load ({loads})")  # fmt: skip
     print(f"{'n':>7} {'M':>5} {'plan_s':>7} {'cpu':>5} {'wivr_s':>7} {'update_s':>8} {'cpu':>5} "
           f"{'refit_s':>8} "
           f"{'rss_MB':>7} {'exact_plan_s':>12} {'exact/sparse':>12} {'dJ/maxJ':>8} "
