@@ -101,6 +101,26 @@ def test_excursion_term_counts_altitude_off_reference_at_the_same_mach() -> None
     np.testing.assert_allclose(xl[:, 4], [W * 60.0 / 1e6, 0.0])
 
 
+def test_transonic_excursion_counts_altitude_off_before_a_leg_from_m_dd() -> None:
+    """excursion: transonic also prices |dh0| before an acceleration that starts at or above
+    M_dd (the pilot captures the altitude in afterburner), not one from below it, nor a
+    deceleration; same_mach (the default) prices none of them."""
+    a = float(speed_of_sound_fps(15000.0))
+    high = AircraftState(mach=0.9, alt_ft=15350.0, vtrue_fps=0.9 * a, hdot_fps=40.0, weight_lb=W)
+    low = AircraftState(mach=0.6, alt_ft=14500.0, vtrue_fps=0.6 * a, hdot_fps=0.0, weight_lb=W)
+    to, flow = np.array([1.0, 0.9, 0.7]), np.array([2.1, 1.2, 0.9])
+    xh = features(high, to, 15000.0, flow, True, True, 0.9, "transonic")
+    np.testing.assert_allclose(xh[:, 7], [2.1 * 3.5, 1.2 * 3.5, 0.0])  # to M1.0, same Mach, slower
+    np.testing.assert_allclose(
+        features(high, to, 15000.0, flow, True, True, 0.9)[:, 7], [0.0, 1.2 * 3.5, 0.0]
+    )
+    xl = features(low, to, 15000.0, flow, True, True, 0.9, "transonic")
+    np.testing.assert_allclose(xl[:, 7], 0.0)  # an acceleration from M0.6: long enough
+    np.testing.assert_array_equal(
+        xh[:, :7], features(high, to, 15000.0, flow, True, True, 0.9)[:, :7]
+    )
+
+
 def test_transition_fit_recovers_a_synthetic_transonic_coefficient() -> None:
     rng = np.random.default_rng(12)
     truth = np.array([0.7, 4.5, 0.8, 0.02, 5.0, 3.0, 1.3, 2.5])
@@ -122,23 +142,33 @@ def test_physics_models_round_trip_and_paper_keeps_its_cost_model() -> None:
         fuel=FuelModel(beta=(-3.0, 3.0, 0.0, 6.0), lag_s=2.0, max_flow_pps=11.0, induced_k=K),
         trim=TrimModel(c0=-0.02, c1=0.7),
         transition=TransitionFuelModel(
-            k=(0.7, 4.5, 1.5, 0.02, 5.0, 3.9, 1.0, 3.0), n_fitted=3, transonic_mach=0.9
+            k=(0.7, 4.5, 1.5, 0.02, 5.0, 3.9, 1.0, 3.0),
+            n_fitted=3,
+            transonic_mach=0.9,
+            excursion="transonic",
         ),  # fmt: skip
     )
     back = AeroModels.from_dict(m.to_dict())
     assert back.to_dict() == m.to_dict()
     assert back.fuel.drag and back.transition.slow and back.transition.transonic_mach == 0.9
+    assert back.transition.excursion == "transonic"
+    older = m.to_dict()  # an aero.yaml from before the key: the same-Mach excursion
+    del older["transition"]["excursion"]
+    assert AeroModels.from_dict(older).transition.excursion == "same_mach"
     paper = load_settings(profile="paper").cost_model
     assert paper == CostModelSettings()  # the paper's models, none of the physics terms
     assert paper.fuel_flow == "paper" and paper.transition_physics_prior is None
     ftplan = load_settings().cost_model
-    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (1.0, 3.0)
+    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (0.7, 3.0)
+    assert ftplan.transition_excursion == "transonic" and paper.transition_excursion == "same_mach"
 
 
 def test_physics_prior_needs_two_non_negative_numbers() -> None:
     for bad in ([1.0], [1.0, -2.0]):
         with pytest.raises(ConfigError, match="transition_physics_prior"):
             load_settings(overrides={"cost_model": {"transition_physics_prior": bad}})
+    with pytest.raises(ConfigError, match="transition_excursion: must be one of"):
+        load_settings(overrides={"cost_model": {"transition_excursion": "always"}})
 
 
 def test_drag_form_takes_k_from_the_aircraft_and_refuses_without_it() -> None:

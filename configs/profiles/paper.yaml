@@ -46,6 +46,7 @@ cost_model:                        # Appendix A and Sec. III-IV
   transition_sink_prior: null
   transition_slow_prior: null
   transition_physics_prior: null   # unused by "paper"
+  transition_excursion: same_mach  # unused by "paper"
   lift: paper                      # Prandtl-Glauert blend (App. A-1)
   synthesis: paper                 # constant M, h, qbar, trim de (Sec. IV-D)
   alpha_rate: central

@@ -123,7 +123,7 @@ class AeroModels:
             slow = sink and cm.transition_slow_prior is not None
             if slow:
                 prior.append(float(cm.transition_slow_prior))
-            m_dd = None
+            m_dd, legs = None, cm.transition_excursion
             if cm.transition_physics_prior is not None:
                 m_dd = cm.transition_transonic_mach
                 prior += [float(v) for v in cm.transition_physics_prior]
@@ -133,11 +133,11 @@ class AeroModels:
                 x = np.vstack([
                     transition_features(st, m1, h_ref, fuel.flow_pps(
                         m1, h_ref, 0.0, level_cl(m1, h_ref, st.weight_lb, ac.wing_area_ft2)),
-                        sink, slow, m_dd)
+                        sink, slow, m_dd, legs)
                     for st, m1, _ in transitions
                 ])  # fmt: skip
                 y = np.array([f for *_, f in transitions])
-            transition = TransitionFuelModel(transonic_mach=m_dd)
+            transition = TransitionFuelModel(transonic_mach=m_dd, excursion=legs)
             transition = transition.fit(x, y, prior, cm.transition_prior_weight)
         return cls(lift, fuel, trim, elevator, transition, lateral)
 
@@ -170,6 +170,8 @@ class AeroModels:
             d["transition"] = {"k": list(self.transition.k), "n_fitted": self.transition.n_fitted}
             if self.transition.transonic_mach is not None:
                 d["transition"]["transonic_mach"] = self.transition.transonic_mach
+            if self.transition.excursion != "same_mach":  # older files: same_mach
+                d["transition"]["excursion"] = self.transition.excursion
         if self.lateral_rads is not None:
             d["lateral"] = {"p_rads": self.lateral_rads[0], "r_rads": self.lateral_rads[1]}
         return d
@@ -207,10 +209,14 @@ class AeroModels:
                         "transition.k needs 4 numbers (5 with the sink term, 6 with the slow "
                         "one; two more with transonic_mach)"
                     )
+                legs = str(d["transition"].get("excursion", "same_mach"))
+                if legs not in ("same_mach", "transonic"):
+                    raise ValueError(f"transition.excursion {legs!r}: same_mach or transonic")
                 transition = TransitionFuelModel(
                     k=k,
                     n_fitted=int(d["transition"]["n_fitted"]),
                     transonic_mach=None if m_dd is None else float(m_dd),
+                    excursion=legs,
                 )
             lateral = None
             if d.get("lateral") is not None:

@@ -20,7 +20,8 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
      [+ k_exc  mdot_level |dh0| / 100   with it: at the same Mach, seconds of level flow per
                                  100 ft off the reference altitude at the card's end: the pilot
                                  flies back at the same Mach (the vertical speed is priced by
-                                 the sink and coast terms)]
+                                 the sink and coast terms); with excursion "transonic" also
+                                 before an acceleration from at or above M_dd (below)]
 
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
@@ -33,6 +34,14 @@ so each ft-lb gained there costs more than the subsonic ones the baseline's acce
 k_gain on. Without it the first transonic acceleration of a sortie was predicted 20-45% low,
 and its residual, fitted into k_settle (the level flow at M1.0 is the largest), then priced
 the decelerations from M1.0 at 1.4-2x what they flew (docs/cost-transfer.md).
+
+That first transonic acceleration starts from the baseline's end, 630 ft low and sinking at
+180 ft/s; the same M0.9 -> 1.0 leg flown from level (the fixed card's) cost 39-47 lb where the
+transonic prior priced 73, and from 330-380 ft high 56-61 lb: on the development truths the
+leg's cost beyond its energy grows with |dh0| either way, ~4.4 lb per 100 ft, as the pilot
+captures the altitude in afterburner on a leg too short to absorb it (a subsonic acceleration
+from M0.6-0.7 shows no such cost). Excursion "transonic" prices that with the excursion term,
+and the transonic term's prior is then k_gain's (docs/cost-transfer.md, round 10).
 """
 
 from __future__ import annotations
@@ -118,10 +127,12 @@ def features(
     sink: bool = False,
     slow: bool = False,
     transonic_mach: float | None = None,
+    excursion: str = "same_mach",
 ) -> np.ndarray:
     """(n, 4) regressors of the energy model for legs from `start` to each target Mach; (n, 5)
     with the sink term, (n, 6) with the sink and the deceleration terms; two more (last) with
-    transonic_mach = M_dd: the transonic and the same-Mach excursion terms."""
+    transonic_mach = M_dd: the transonic and the excursion terms (the excursion before a
+    same-Mach card, and with excursion "transonic" before an acceleration from M >= M_dd)."""
     m1 = np.atleast_1d(np.asarray(mach_to, float))
     a = float(speed_of_sound_fps(alt_ft))
     v1 = m1 * a
@@ -148,10 +159,13 @@ def features(
         cols.append((m1 < start.mach - SINK_SAME_MACH).astype(float))
     if transonic_mach is not None:
         cols.append(w * gain_t)
-        same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+        legs = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+        if excursion == "transonic":
+            transonic = start.mach >= transonic_mach - SINK_SAME_MACH
+            legs = legs | ((m1 > start.mach + SINK_SAME_MACH) & transonic)
         x = abs(start.alt_ft - alt_ft) / 100.0  # the sink is the sink term's, a climb the coast's
         cols.append(
-            np.where(same, x, 0.0) * np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
+            np.where(legs, x, 0.0) * np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
         )
     return np.column_stack(cols)
 
@@ -165,6 +179,7 @@ class TransitionFuelModel:
     n_fitted: int = 0  # flown transitions behind k
     # M_dd of the transonic term; not None also adds the excursion term (their k are the last two)
     transonic_mach: float | None = None
+    excursion: str = "same_mach"  # where the excursion term counts (features)
 
     def fuel_lb(
         self,
@@ -174,7 +189,9 @@ class TransitionFuelModel:
         level_flow_pps: np.ndarray | float,
     ) -> np.ndarray:
         flow = np.asarray(level_flow_pps, float)
-        x = features(start, mach_to, alt_ft, flow, self.sink, self.slow, self.transonic_mach)
+        x = features(
+            start, mach_to, alt_ft, flow, self.sink, self.slow, self.transonic_mach, self.excursion
+        )
         return x @ np.asarray(self.k, float)
 
     @property

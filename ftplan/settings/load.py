@@ -20,6 +20,7 @@ from ftplan.settings.aircraft import Envelope, PitchAuthority
 from ftplan.settings.limits import check_settings_limits
 from ftplan.settings.typedyaml import build, read_yaml, type_hints
 from ftplan.settings.types import (
+    EXCURSION_LEGS,
     GP_BROADS,
     GP_KINDS,
     GP_MACH_WARPS,
@@ -309,6 +310,10 @@ def _check_semantics(s: Settings, file: str) -> None:
     if tp is not None and (len(tp) != 2 or not min(tp) >= 0):
         raise ConfigError(
             f"{file}: cost_model.transition_physics_prior: need null or 2 numbers >= 0"
+        )
+    if cm.transition_excursion not in EXCURSION_LEGS:
+        raise ConfigError(
+            f"{file}: cost_model.transition_excursion: must be one of {', '.join(EXCURSION_LEGS)}"
         )
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")

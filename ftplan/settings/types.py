@@ -88,6 +88,7 @@ GP_KINDS = ("exact", "sparse")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_BROADS = ("none", "fitted")  # belief/broad.py
+EXCURSION_LEGS = ("same_mach", "transonic")  # cost_model.transition_excursion, aero/transition.py
 GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 GP_TREND_FITS = ("joint", "wls")  # belief/trend.py (joint), belief/wlstrend.py (wls)
@@ -201,7 +202,8 @@ class CostModelSettings:
       transition_slow_prior (not None, with the sink term) a constant per deceleration;
       transition_physics_prior (not None, two numbers) prices the kinetic energy gained above
       transition_transonic_mach apart from the rest (the drag rise), and the altitude
-      excursion before a same-Mach card, with those priors.
+      excursion before a same-Mach card, with those priors; transition_excursion "transonic"
+      counts the excursion also before an acceleration from at or above that Mach.
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
@@ -226,6 +228,9 @@ class CostModelSettings:
     # (s of level flow per 100 ft to fly back at the same Mach), fitted like the others
     transition_physics_prior: tuple[float, ...] | None = None
     transition_transonic_mach: float = field(default=0.9, metadata=value_range(0.3, 2.0))
+    # where the excursion term counts: "same_mach" cards only, or "transonic" (also before an
+    # acceleration that starts at or above transition_transonic_mach; aero/transition.py)
+    transition_excursion: str = "same_mach"
     lift: str = "paper"
     synthesis: str = "paper"
     alpha_rate: str = "central"
