@@ -159,8 +159,8 @@ def test_physics_models_round_trip_and_paper_keeps_its_cost_model() -> None:
     assert paper == CostModelSettings()  # the paper's models, none of the physics terms
     assert paper.fuel_flow == "paper" and paper.transition_physics_prior is None
     ftplan = load_settings().cost_model
-    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (0.7, 3.0)
-    assert ftplan.transition_excursion == "transonic" and paper.transition_excursion == "same_mach"
+    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (1.0, 3.0)
+    assert ftplan.transition_excursion == paper.transition_excursion == "same_mach"
 
 
 def test_physics_prior_needs_two_non_negative_numbers() -> None:
