@@ -147,12 +147,13 @@ cost_model:                        # how a card's cost and trajectory are predic
   transition_sink_prior: 5.0       # lb per 1e6 lb ft/s of sink before a same-Mach card (null: none)
   transition_slow_prior: 3.9       # lb per transition to a slower card (null: none)
   # issue 22: lb per 1e6 ft-lb of kinetic energy gained above transition_transonic_mach (the drag
-  # rise), s of level flow per 100 ft of altitude excursion before a same-Mach card (null: none)
-  transition_physics_prior: [1.0, 3.0]
+  # rise; k_gain's prior), s of level flow per 100 ft of altitude excursion before a same-Mach
+  # card, and (separate) before an acceleration from M >= that Mach (null: none)
+  transition_physics_prior: [0.70, 3.0, 2.0]
   transition_transonic_mach: 0.9
-  # transonic: the excursion also before an acceleration from M >= that Mach; measured in
-  # round 10 with the transonic prior at 0.70 and not kept (docs/cost-transfer.md)
-  transition_excursion: same_mach
+  # separate: the transonic legs' excursion with its own coefficient (round 10); transonic, the
+  # same with the same-Mach coefficient, was measured and not kept (docs/cost-transfer.md)
+  transition_excursion: separate
   lift: mach_linear                # paper: Prandtl-Glauert blend (App. A-1)
   synthesis: climb                 # flight path, h, rho, qbar follow the pull-up (paper: constant)
   alpha_rate: backward             # q = gamma' + alpha', causal differences (paper: central)

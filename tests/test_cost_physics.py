@@ -14,7 +14,7 @@ import yaml
 from ftplan.aero import AeroFitError, AeroModels, FlightFeatures, FuelModel, LiftModel, TrimModel
 from ftplan.aero.transition import AircraftState, TransitionFuelModel, features
 from ftplan.core.atmosphere import G0_FPS2, dynamic_pressure_psf, speed_of_sound_fps
-from ftplan.core.errors import ConfigError
+from ftplan.core.errors import ConfigError, FtplanError
 from ftplan.settings import CostModelSettings, load_settings
 
 K = 0.133  # 1 / (pi e AR) with AR 3.0, e 0.8
@@ -121,6 +121,36 @@ def test_transonic_excursion_counts_altitude_off_before_a_leg_from_m_dd() -> Non
     )
 
 
+def test_separate_transonic_excursion_is_its_own_column() -> None:
+    """excursion: separate keeps the same-Mach column as same_mach has it and prices the
+    transonic legs' |dh0| in a ninth column; its model fits, files and prices with nine k."""
+    a = float(speed_of_sound_fps(15000.0))
+    high = AircraftState(mach=0.9, alt_ft=15350.0, vtrue_fps=0.9 * a, hdot_fps=40.0, weight_lb=W)
+    to, flow = np.array([1.0, 0.9, 0.7]), np.array([2.1, 1.2, 0.9])
+    x = features(high, to, 15000.0, flow, True, True, 0.9, "separate")
+    assert x.shape == (3, 9)
+    np.testing.assert_array_equal(x[:, :8], features(high, to, 15000.0, flow, True, True, 0.9))
+    np.testing.assert_allclose(x[:, 8], [2.1 * 3.5, 0.0, 0.0])
+    rng = np.random.default_rng(3)
+    truth = np.array([0.7, 4.5, 0.8, 0.02, 5.0, 3.0, 0.7, 3.0, 2.0])
+    xs = np.abs(rng.normal(0, 1, (90, 9))) * [90, 20, 0.8, 200, 2.5, 1.0, 75, 2.0, 2.0]
+    model = TransitionFuelModel(transonic_mach=0.9, excursion="separate")
+    model.fit(xs, xs @ truth, (0.7, 4.5, 1.5, 0.02, 5.0, 3.9, 1.0, 3.0, 2.0), prior_weight=1e-9)
+    np.testing.assert_allclose(model.k, truth, rtol=1e-5)
+    assert model.sink and model.slow
+    np.testing.assert_allclose(model.fuel_lb(high, to, 15000.0, flow), x @ model.k)
+    d = AeroModels(
+        lift=LiftModel(cl0=0.05, a0=3.6, c1=0.05, a1=0.4, form="mach_linear"),
+        fuel=FuelModel(beta=(-3.0, 3.0, 0.0, 6.0), lag_s=2.0, max_flow_pps=11.0, induced_k=K),
+        trim=TrimModel(c0=-0.02, c1=0.7),
+        transition=model,
+    ).to_dict()
+    assert AeroModels.from_dict(d).transition.k == model.k
+    d["transition"]["k"] = d["transition"]["k"][:6]
+    with pytest.raises(FtplanError, match="three with excursion separate"):
+        AeroModels.from_dict(d)
+
+
 def test_transition_fit_recovers_a_synthetic_transonic_coefficient() -> None:
     rng = np.random.default_rng(12)
     truth = np.array([0.7, 4.5, 0.8, 0.02, 5.0, 3.0, 1.3, 2.5])
@@ -159,16 +189,18 @@ def test_physics_models_round_trip_and_paper_keeps_its_cost_model() -> None:
     assert paper == CostModelSettings()  # the paper's models, none of the physics terms
     assert paper.fuel_flow == "paper" and paper.transition_physics_prior is None
     ftplan = load_settings().cost_model
-    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (1.0, 3.0)
-    assert ftplan.transition_excursion == paper.transition_excursion == "same_mach"
+    assert ftplan.fuel_flow == "drag" and ftplan.transition_physics_prior == (0.7, 3.0, 2.0)
+    assert (ftplan.transition_excursion, paper.transition_excursion) == ("separate", "same_mach")
 
 
-def test_physics_prior_needs_two_non_negative_numbers() -> None:
-    for bad in ([1.0], [1.0, -2.0]):
-        with pytest.raises(ConfigError, match="transition_physics_prior"):
+def test_physics_prior_needs_its_non_negative_numbers() -> None:
+    for bad in ([1.0], [1.0, -2.0, 1.0]):  # the profile's excursion is separate: three
+        with pytest.raises(ConfigError, match="need null or 3 numbers"):
             load_settings(overrides={"cost_model": {"transition_physics_prior": bad}})
     with pytest.raises(ConfigError, match="transition_excursion: must be one of"):
         load_settings(overrides={"cost_model": {"transition_excursion": "always"}})
+    with pytest.raises(ConfigError, match="need null or 2 numbers"):
+        load_settings(overrides={"cost_model": {"transition_excursion": "same_mach"}})
 
 
 def test_drag_form_takes_k_from_the_aircraft_and_refuses_without_it() -> None:

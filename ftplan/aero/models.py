@@ -18,6 +18,7 @@ from ftplan.aero.transition import AircraftState, TransitionFuelModel
 from ftplan.aero.transition import features as transition_features
 from ftplan.aero.trim import ELEVATOR_TERMS, ElevatorSchedule, TrimModel, elevator_inputs
 from ftplan.core.errors import FtplanError
+from ftplan.settings.types import EXCURSION_LEGS
 
 if TYPE_CHECKING:
     from ftplan.settings import Settings
@@ -204,14 +205,15 @@ class AeroModels:
             if d.get("transition") is not None:
                 k = tuple(float(v) for v in d["transition"]["k"])
                 m_dd = d["transition"].get("transonic_mach")
-                if len(k) - 2 * (m_dd is not None) not in (4, 5, 6):
+                legs = str(d["transition"].get("excursion", "same_mach"))
+                if legs not in EXCURSION_LEGS:
+                    raise ValueError(f"transition.excursion {legs!r}: {', '.join(EXCURSION_LEGS)}")
+                n_physics = 0 if m_dd is None else 3 if legs == "separate" else 2
+                if len(k) - n_physics not in (4, 5, 6):
                     raise ValueError(
                         "transition.k needs 4 numbers (5 with the sink term, 6 with the slow "
-                        "one; two more with transonic_mach)"
+                        "one; two more with transonic_mach, three with excursion separate)"
                     )
-                legs = str(d["transition"].get("excursion", "same_mach"))
-                if legs not in ("same_mach", "transonic"):
-                    raise ValueError(f"transition.excursion {legs!r}: same_mach or transonic")
                 transition = TransitionFuelModel(
                     k=k,
                     n_fitted=int(d["transition"]["n_fitted"]),

@@ -22,6 +22,8 @@ holding Mach while the climb coasts off is a climb in afterburner. The energy mo
                                  flies back at the same Mach (the vertical speed is priced by
                                  the sink and coast terms); with excursion "transonic" also
                                  before an acceleration from at or above M_dd (below)]
+     [+ k_exc_t mdot_level |dh0| / 100  excursion "separate": that acceleration's excursion
+                                 with a coefficient of its own]
 
 and fits k >= 0 on the sortie's flown transitions (non-negative least squares), pulled toward
 the configured prior by `transition_prior_weight` pseudo-observations per coefficient, so the
@@ -165,9 +167,11 @@ def features(
             transonic = start.mach >= transonic_mach - SINK_SAME_MACH
             legs = legs | ((m1 > start.mach + SINK_SAME_MACH) & transonic)
         x = abs(start.alt_ft - alt_ft) / 100.0  # the sink is the sink term's, a climb the coast's
-        cols.append(
-            np.where(legs, x, 0.0) * np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
-        )
+        flow = np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
+        cols.append(np.where(legs, x, 0.0) * flow)
+        if excursion == "separate":
+            transonic = start.mach >= transonic_mach - SINK_SAME_MACH
+            cols.append(np.where((m1 > start.mach + SINK_SAME_MACH) & transonic, x, 0.0) * flow)
     return np.column_stack(cols)
 
 
@@ -178,7 +182,8 @@ class TransitionFuelModel:
 
     k: tuple[float, ...] = (0.75, 4.5, 14.0, 0.02)
     n_fitted: int = 0  # flown transitions behind k
-    # M_dd of the transonic term; not None also adds the excursion term (their k are the last two)
+    # M_dd of the transonic term; not None also adds the excursion term (their k are the last two,
+    # three with excursion "separate")
     transonic_mach: float | None = None
     excursion: str = "same_mach"  # where the excursion term counts (features)
 
@@ -196,8 +201,14 @@ class TransitionFuelModel:
         return x @ np.asarray(self.k, float)
 
     @property
+    def _n_physics(self) -> int:  # the transonic and excursion coefficients, last
+        if self.transonic_mach is None:
+            return 0
+        return 3 if self.excursion == "separate" else 2
+
+    @property
     def _n_base(self) -> int:  # coefficients before the transonic one
-        return len(self.k) - 2 * (self.transonic_mach is not None)
+        return len(self.k) - self._n_physics
 
     @property
     def sink(self) -> bool:
@@ -223,9 +234,11 @@ class TransitionFuelModel:
         y = np.asarray(fuel_lb, float).ravel()
         ok = np.all(np.isfinite(x), axis=1) & np.isfinite(y) & (y >= 0)
         x, y = x[ok], y[ok]
-        typical = TYPICAL_FEATURES[: self._n_base_for(p.size)]
+        typical = TYPICAL_FEATURES[: p.size - self._n_physics]
         if self.transonic_mach is not None:
             typical = (*typical, TYPICAL_TRANSONIC, TYPICAL_EXCURSION)
+        if self._n_physics == 3:
+            typical = (*typical, TYPICAL_EXCURSION)
         aug = np.sqrt(prior_weight) * np.diag(typical)
         a = np.vstack([x, aug])
         b = np.concatenate([y, aug @ p])
@@ -233,9 +246,6 @@ class TransitionFuelModel:
         self.k = tuple(float(v) for v in k)
         self.n_fitted = int(y.size)
         return self
-
-    def _n_base_for(self, n: int) -> int:
-        return n - 2 * (self.transonic_mach is not None)
 
 
 # ----------------------------------------------------------------- the paper's model (Sec. III)

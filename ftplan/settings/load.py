@@ -306,14 +306,16 @@ def _check_semantics(s: Settings, file: str) -> None:
             f"{file}: cost_model.transition_slow_prior: need null, or a number >= 0 with a "
             "transition_sink_prior"
         )
-    tp = cm.transition_physics_prior
-    if tp is not None and (len(tp) != 2 or not min(tp) >= 0):
-        raise ConfigError(
-            f"{file}: cost_model.transition_physics_prior: need null or 2 numbers >= 0"
-        )
     if cm.transition_excursion not in EXCURSION_LEGS:
         raise ConfigError(
             f"{file}: cost_model.transition_excursion: must be one of {', '.join(EXCURSION_LEGS)}"
+        )
+    tp = cm.transition_physics_prior
+    n_tp = 3 if cm.transition_excursion == "separate" else 2
+    if tp is not None and (len(tp) != n_tp or not min(tp) >= 0):
+        why = " (transition_excursion: separate adds the transonic legs' own)" * (n_tp == 3)
+        raise ConfigError(
+            f"{file}: cost_model.transition_physics_prior: need null or {n_tp} numbers >= 0{why}"
         )
     if s.greedy.objective not in ("jacq", "reward"):
         raise ConfigError(f"{file}: greedy.objective: must be 'jacq' or 'reward'")

@@ -88,7 +88,9 @@ GP_KINDS = ("exact", "sparse")
 GP_REFITS = ("baseline", "every_update")
 LENGTH_SCALE_PRIORS = ("none", "dim_scaled_lognormal")
 GP_BROADS = ("none", "fitted")  # belief/broad.py
-EXCURSION_LEGS = ("same_mach", "transonic")  # cost_model.transition_excursion, aero/transition.py
+# cost_model.transition_excursion (aero/transition.py): the excursion term before same-Mach cards
+# only, also before accelerations from M >= M_dd with the same coefficient, or with its own
+EXCURSION_LEGS = ("same_mach", "transonic", "separate")
 GP_TRENDS = ("none", "trim", "trim_mach", "trim_qs")  # belief/trend.py
 GP_NOISE_MODELS = ("constant", "qbar")  # belief/noise.py
 GP_TREND_FITS = ("joint", "wls")  # belief/trend.py (joint), belief/wlstrend.py (wls)
@@ -228,8 +230,9 @@ class CostModelSettings:
     # (s of level flow per 100 ft to fly back at the same Mach), fitted like the others
     transition_physics_prior: tuple[float, ...] | None = None
     transition_transonic_mach: float = field(default=0.9, metadata=value_range(0.3, 2.0))
-    # where the excursion term counts: "same_mach" cards only, or "transonic" (also before an
-    # acceleration that starts at or above transition_transonic_mach; aero/transition.py)
+    # where the excursion term counts: "same_mach" cards only, "transonic" (also before an
+    # acceleration that starts at or above transition_transonic_mach), or "separate" (those
+    # legs with a coefficient of their own: transition_physics_prior's third number)
     transition_excursion: str = "same_mach"
     lift: str = "paper"
     synthesis: str = "paper"
