@@ -151,8 +151,9 @@ cost_model:                        # how a card's cost and trajectory are predic
   # card, and (separate) before an acceleration from M >= that Mach (null: none)
   transition_physics_prior: [0.70, 3.0, 2.0]
   transition_transonic_mach: 0.9
-  # separate: the transonic legs' excursion with its own coefficient (round 10); transonic, the
-  # same with the same-Mach coefficient, was measured and not kept (docs/cost-transfer.md)
+  # separate: the transonic legs' excursion with its own coefficient (round 10, kept by its
+  # declared rule); transonic, the same legs on the same-Mach coefficient, was measured and not
+  # kept (docs/cost-transfer.md)
   transition_excursion: separate
   lift: mach_linear                # paper: Prandtl-Glauert blend (App. A-1)
   synthesis: climb                 # flight path, h, rho, qbar follow the pull-up (paper: constant)

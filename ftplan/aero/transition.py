@@ -42,9 +42,9 @@ That first transonic acceleration starts from the baseline's end, 630 ft low and
 transonic prior priced 73, and from 330-380 ft high 56-61 lb: on the development truths the
 leg's cost beyond its energy grows with |dh0| either way, ~4.4 lb per 100 ft, as the pilot
 captures the altitude in afterburner on a leg too short to absorb it (a subsonic acceleration
-from M0.6-0.7 shows no such cost). Excursion "transonic" prices that with the excursion term;
-measured with the transonic prior at k_gain's and not kept in the profile (its shared
-coefficient then under-priced same-Mach repeats; docs/cost-transfer.md, round 10).
+from M0.6-0.7 shows no such cost). Excursion "separate" (the ftplan profile) prices that with
+a coefficient of its own and the transonic prior is then k_gain's; "transonic", the same legs on
+the same-Mach coefficient, under-priced same-Mach repeats (docs/cost-transfer.md, round 10).
 """
 
 from __future__ import annotations
