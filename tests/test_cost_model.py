@@ -324,3 +324,37 @@ def test_climb_path_is_shared_read_only_and_the_models_still_enter(ftplan_settin
     assert np.all(b.states[pull, 6] < a.states[pull, 6])
     other = dataclasses.replace(ftplan_settings.flight, steady_segment_s=4.0)
     assert climb_path(m, other).time_s[-1] != a.time_s[-1]  # flight settings are in the key
+
+
+def test_in_tree_transition_costs_are_one_evaluation_per_mach(monkeypatch) -> None:
+    """MCTS asks from_level at every new node: one model evaluation per Mach, the same numbers
+    as a fresh one, and read-only (tree nodes stack them into arrays of their own)."""
+    from types import SimpleNamespace
+
+    import ftplan.cycle.cost as cost
+
+    s = load_settings()
+    model = TransitionFuelModel(k=(0.7, 4.5, 1.5, 0.02, 5.0, 3.9, 0.7, 3.0, 2.0),
+                                transonic_mach=0.9, excursion="separate")  # fmt: skip
+    calls: list[float] = []
+    real = model.fuel_lb
+
+    def counted(start, *args):  # type: ignore[no-untyped-def]
+        calls.append(start.mach)
+        return real(start, *args)
+
+    monkeypatch.setattr(model, "fuel_lb", counted)
+    monkeypatch.setattr(cost, "fuel_and_mach_now", lambda _: (3000.0, 0.7))
+    sortie = SimpleNamespace(slots=lambda: [], settings=s)
+    cands = [SimpleNamespace(maneuver=SimpleNamespace(mach=m), fuel_flow_pps=1.0 + m)
+             for m in (0.5, 0.7, 0.9, 1.0)]  # fmt: skip
+    costs = cost.transition_costs(sortie, SimpleNamespace(transition=model), cands, 22000.0)
+    first = costs.from_level(0.9)
+    for mach in (0.9, 0.5, 0.9, 0.5, 1.0):
+        costs.from_level(mach)
+    assert calls == [0.7, 0.9, 0.5, 1.0]  # the root, then once per Mach
+    h = s.flight.reference_altitude_ft
+    fresh = real(AircraftState.level(0.9, h, 22000.0), np.array([0.5, 0.7, 0.9, 1.0]), h,
+                 np.array([1.5, 1.7, 1.9, 2.0]))  # fmt: skip
+    np.testing.assert_array_equal(first, fresh)
+    assert not first.flags.writeable

@@ -87,9 +87,16 @@ def transition_costs(
     machs = np.array([c.maneuver.mach for c in cands])
     flows = np.array([c.fuel_flow_pps for c in cands])
     model = models.transition
+    # MCTS asks at every new node (~450 a plan, 0.3 ms each) for one of a few Machs: the same
+    # numbers from one evaluation per Mach (read-only: the caller stacks them into its own array)
+    levels: dict[float, np.ndarray] = {}
 
     def from_level(mach: float) -> np.ndarray:
-        return model.fuel_lb(AircraftState.level(mach, h_ref, weight), machs, h_ref, flows)
+        if mach not in levels:
+            level = AircraftState.level(mach, h_ref, weight)
+            levels[mach] = model.fuel_lb(level, machs, h_ref, flows)
+            levels[mach].setflags(write=False)
+        return levels[mach]
 
     return TransitionCosts(root=model.fuel_lb(start, machs, h_ref, flows), from_level=from_level)
 
