@@ -208,18 +208,17 @@ class AeroModels:
                 legs = str(d["transition"].get("excursion", "same_mach"))
                 if legs not in EXCURSION_LEGS:
                     raise ValueError(f"transition.excursion {legs!r}: {', '.join(EXCURSION_LEGS)}")
-                n_physics = 0 if m_dd is None else 3 if legs == "separate" else 2
-                if len(k) - n_physics not in (4, 5, 6):
-                    raise ValueError(
-                        "transition.k needs 4 numbers (5 with the sink term, 6 with the slow "
-                        "one; two more with transonic_mach, three with excursion separate)"
-                    )
                 transition = TransitionFuelModel(
                     k=k,
                     n_fitted=int(d["transition"]["n_fitted"]),
                     transonic_mach=None if m_dd is None else float(m_dd),
                     excursion=legs,
                 )
+                if len(k) - transition.n_physics not in (4, 5, 6):
+                    raise ValueError(
+                        "transition.k needs 4 numbers (5 with the sink term, 6 with the slow "
+                        "one; two more with transonic_mach, three with excursion separate)"
+                    )
             lateral = None
             if d.get("lateral") is not None:
                 lateral = (float(d["lateral"]["p_rads"]), float(d["lateral"]["r_rads"]))

@@ -149,29 +149,24 @@ def features(
         lo = max(start.mach, transonic_mach)
         gain_t = np.minimum(a * a * np.maximum(m1 * m1 - lo * lo, 0.0) / (2 * G0_FPS2), gain)
         gain = gain - gain_t
-    cols = [
-        w * gain,
-        w * np.where(holds, coast, 0.0),
-        np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape),
-        w * np.maximum(-de, 0.0),
-    ]
+    flow = np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
+    same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
+    cols = [w * gain, w * np.where(holds, coast, 0.0), flow, w * np.maximum(-de, 0.0)]
     if sink:
-        same = np.abs(m1 - start.mach) <= SINK_SAME_MACH
         cols.append(w * np.where(same, max(-start.hdot_fps, 0.0), 0.0))
     if slow:
         cols.append((m1 < start.mach - SINK_SAME_MACH).astype(float))
     if transonic_mach is not None:
         cols.append(w * gain_t)
-        legs = np.abs(m1 - start.mach) <= SINK_SAME_MACH
-        if excursion == "transonic":
-            transonic = start.mach >= transonic_mach - SINK_SAME_MACH
-            legs = legs | ((m1 > start.mach + SINK_SAME_MACH) & transonic)
+        # an acceleration that starts at or above M_dd (the excursion's "transonic" legs)
+        from_mdd = (m1 > start.mach + SINK_SAME_MACH) & (
+            start.mach >= transonic_mach - SINK_SAME_MACH
+        )
         x = abs(start.alt_ft - alt_ft) / 100.0  # the sink is the sink term's, a climb the coast's
-        flow = np.broadcast_to(np.asarray(level_flow_pps, float), m1.shape)
+        legs = same | from_mdd if excursion == "transonic" else same
         cols.append(np.where(legs, x, 0.0) * flow)
         if excursion == "separate":
-            transonic = start.mach >= transonic_mach - SINK_SAME_MACH
-            cols.append(np.where((m1 > start.mach + SINK_SAME_MACH) & transonic, x, 0.0) * flow)
+            cols.append(np.where(from_mdd, x, 0.0) * flow)
     return np.column_stack(cols)
 
 
@@ -201,14 +196,15 @@ class TransitionFuelModel:
         return x @ np.asarray(self.k, float)
 
     @property
-    def _n_physics(self) -> int:  # the transonic and excursion coefficients, last
+    def n_physics(self) -> int:
+        """The transonic and excursion coefficients, last in k: 0, 2, or 3 (separate)."""
         if self.transonic_mach is None:
             return 0
         return 3 if self.excursion == "separate" else 2
 
     @property
     def _n_base(self) -> int:  # coefficients before the transonic one
-        return len(self.k) - self._n_physics
+        return len(self.k) - self.n_physics
 
     @property
     def sink(self) -> bool:
@@ -234,10 +230,10 @@ class TransitionFuelModel:
         y = np.asarray(fuel_lb, float).ravel()
         ok = np.all(np.isfinite(x), axis=1) & np.isfinite(y) & (y >= 0)
         x, y = x[ok], y[ok]
-        typical = TYPICAL_FEATURES[: p.size - self._n_physics]
+        typical = TYPICAL_FEATURES[: p.size - self.n_physics]
         if self.transonic_mach is not None:
             typical = (*typical, TYPICAL_TRANSONIC, TYPICAL_EXCURSION)
-        if self._n_physics == 3:
+        if self.n_physics == 3:
             typical = (*typical, TYPICAL_EXCURSION)
         aug = np.sqrt(prior_weight) * np.diag(typical)
         a = np.vstack([x, aug])

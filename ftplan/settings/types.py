@@ -205,7 +205,8 @@ class CostModelSettings:
       transition_physics_prior (not None, two numbers) prices the kinetic energy gained above
       transition_transonic_mach apart from the rest (the drag rise), and the altitude
       excursion before a same-Mach card, with those priors; transition_excursion "transonic"
-      counts the excursion also before an acceleration from at or above that Mach.
+      counts the excursion also before an acceleration from at or above that Mach, and
+      "separate" prices those legs' with a coefficient of its own (a third prior number).
     lift: "paper" = Prandtl-Glauert blend (App. A-1); "mach_linear" = C_L = c0 + c1 M +
       (a0 + a1 M) alpha (no singularity at M 1; the stand-in's lift slope barely moves with M).
     synthesis: "paper" = constant M, h, qbar and trim de (Sec. IV-D); "climb" = the flight
