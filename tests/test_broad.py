@@ -213,9 +213,8 @@ def test_a_sparse_belief_with_the_broad_part_stays_factorable(ftplan_belief):
     assert sp.jitter_used >= 1e-8 * sp.kernel.prior_variance
     # R = I - A^-1 is semi-definite; where rounding leaves it indefinite (a long program:
     # -1e-10) its factor is that of R with those eigenvalues clipped at 0
-    r = sp.reduction_matrix()
-    mu, v = np.linalg.eigh(r)
+    mu, v = np.linalg.eigh(sp._reduction_lower())  # R, from its lower triangle
     mu[0] = -1e-9
-    sp._dmat, sp._rfac = (v * mu) @ v.T, None
+    sp._reduction_lower, sp._rfac = (lambda: (v * mu) @ v.T), None
     lf = sp.reduction_factor()
     np.testing.assert_allclose(lf @ lf.T, (v * np.maximum(mu, 0)) @ v.T, atol=1e-8)

@@ -250,23 +250,16 @@ class SparseGPBelief:
         self._aw = sla.cho_solve((self._la, True), self._stats["b"], check_finite=False)
         # mean weights on K(Z, x*): Lz^-T A^-1 b
         self._alpha = sla.solve_triangular(self._lz, self._aw, lower=True, trans="T")
-        self._dmat: np.ndarray | None = None  # reduction_matrix, made when first needed
         self._rfac: np.ndarray | None = None  # reduction_factor, made when first needed
         self._cmap: np.ndarray | None = None  # covariance_map, made when first needed
 
-    def reduction_matrix(self) -> np.ndarray:
-        """R = I - A^-1 (M, M), symmetric, so the posterior covariance is Sigma(p, q) =
-        k(p, q) - phi_p^T R phi_q (phi = Lz^-1 k(Z, .)). R's eigenvalues lie in [0, 1), so it
-        adds no ill-conditioning to phi's; the form Kuu^-1 - B^-1 (one gemm with K(Z, .) and no
-        solve) does, and made S_a indefinite with sigma_n^2 at its 1e-6 floor. The wIVR uses
-        its factor (reduction_factor, covariance_map)."""
-        if self._dmat is None:
-            r = self._reduction_lower()
-            self._dmat = np.tril(r) + np.tril(r, -1).T
-        return self._dmat
-
     def _reduction_lower(self) -> np.ndarray:
-        """R = I - A^-1 in the lower triangle (the upper one is not R's)."""
+        """R = I - A^-1 in the lower triangle (the upper one is not R's): the posterior
+        covariance is Sigma(p, q) = k(p, q) - phi_p^T R phi_q (phi = Lz^-1 k(Z, .)). R's
+        eigenvalues lie in [0, 1), so it adds no ill-conditioning to phi's; the form
+        Kuu^-1 - B^-1 (one gemm with K(Z, .) and no solve) does, and made S_a indefinite with
+        sigma_n^2 at its 1e-6 floor. Its lower triangle is all that potrf (lower) and eigh
+        (UPLO L) read."""
         r, info = lapack.dpotri(self._la, lower=1)
         if info != 0:
             raise NumericalError("sparse GP: A^-1 from its Cholesky factor failed")
@@ -279,9 +272,7 @@ class SparseGPBelief:
         no data are), so phi_p^T R phi_q = w_p^T w_q with w = L^T phi: one triangular multiply
         instead of a gemm with R, and every covariance the wIVR forms a Gram matrix."""
         if self._rfac is None:
-            # R's lower triangle is all that potrf (lower) and eigh (UPLO L) read: unless the
-            # symmetric R is made, made in dpotri's own output without it (the same bits)
-            r = self._dmat if self._dmat is not None else self._reduction_lower()
+            r = self._reduction_lower()
             try:
                 self._rfac = cholesky_with_jitter(r, 0.0, (0.0, 1e-12, 1e-10))[0]
             except NumericalError:
